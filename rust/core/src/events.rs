@@ -1,0 +1,1 @@
+//! Sign-change detection on a step's interpolant and the Illinois root finder.

@@ -1,0 +1,2 @@
+//! Needle-free jet injector (paper 000, spec/jet-injector.md).
+pub mod params;

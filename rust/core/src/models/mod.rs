@@ -1,0 +1,3 @@
+//! The two injector models.
+pub mod gas;
+pub mod jet;

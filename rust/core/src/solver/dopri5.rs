@@ -1,0 +1,1 @@
+//! Dormand-Prince 5(4), after Hairer's dopri5.f.

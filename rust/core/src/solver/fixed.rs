@@ -1,0 +1,1 @@
+//! Explicit Euler and classical RK4 with fixed steps.

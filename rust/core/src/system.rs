@@ -1,0 +1,108 @@
+//! What a hybrid system declares to the solver.
+//!
+//! A system has a continuous state `y` (a fixed-size vector) and a discrete mode that it keeps
+//! itself (free flight / resting / stuck, magnetization branch, supply on / off). The solver sees
+//! only four things: the right-hand side in the current mode, the event functions active in the
+//! current mode, the reset that each event applies, and the next scheduled time event. This is the
+//! whole interface; a new model implements this trait and gets all three integrators, exact event
+//! location, the Zeno guard and the sweeps.
+
+use nalgebra::SVector;
+
+/// The continuous state of a system with `N` components.
+pub type State<const N: usize> = SVector<f64, N>;
+
+/// Which sign changes of an event function count.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Direction {
+    /// from g > 0 to g <= 0
+    Falling,
+    /// from g < 0 to g >= 0
+    Rising,
+    /// either
+    Either,
+}
+
+impl Direction {
+    /// Does going from `g0` to `g1` count as a crossing in this direction?
+    /// `g0` must be off zero (the event layer deactivates functions sitting at zero).
+    #[inline]
+    pub fn crosses(self, g0: f64, g1: f64) -> bool {
+        match self {
+            Direction::Falling => g0 > 0.0 && g1 <= 0.0,
+            Direction::Rising => g0 < 0.0 && g1 >= 0.0,
+            Direction::Either => (g0 > 0.0 && g1 <= 0.0) || (g0 < 0.0 && g1 >= 0.0),
+        }
+    }
+}
+
+/// What the driver tells a reset about the integration, so that rest rules can adapt to the
+/// method (spec/numerics.md: explicit Euler needs a rest rule tied to its step).
+#[derive(Clone, Copy, Debug)]
+pub struct EventCtx {
+    /// The fixed step of a fixed-step method; `None` for adaptive DOPRI5.
+    pub fixed_step: Option<f64>,
+}
+
+/// What happened at an event.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EventOutcome {
+    /// A short name for the event log ("impact_seat", "rest_seat", "pulse_end", ...).
+    pub label: &'static str,
+    /// Stop the integration here (e.g. the needle rests closed after the pulse).
+    pub stop: bool,
+}
+
+impl EventOutcome {
+    pub fn go(label: &'static str) -> Self {
+        EventOutcome { label, stop: false }
+    }
+    pub fn stop(label: &'static str) -> Self {
+        EventOutcome { label, stop: true }
+    }
+}
+
+/// A hybrid dynamical system y' = f(t, y; mode) with state events and time events.
+pub trait System<const N: usize> {
+    /// The right-hand side in the current mode.
+    fn rhs(&self, t: f64, y: &State<N>) -> State<N>;
+
+    /// How many event functions are active in the current mode.
+    fn n_events(&self) -> usize {
+        0
+    }
+
+    /// Event function `k` (0 <= k < n_events) and the direction in which its zero counts.
+    fn event(&self, _k: usize, _t: f64, _y: &State<N>) -> (f64, Direction) {
+        (1.0, Direction::Either)
+    }
+
+    /// Apply the reset of event `k` at time `t`: may change `y` and the mode.
+    fn apply_event(&mut self, _k: usize, _t: f64, _y: &mut State<N>, _ctx: &EventCtx) -> EventOutcome {
+        EventOutcome::go("none")
+    }
+
+    /// The next scheduled time event strictly after `t` (the end of an electrical pulse, a
+    /// breakpoint of a voltage waveform). Steps are shortened to land on it exactly.
+    fn next_time_event(&self, _t: f64) -> Option<f64> {
+        None
+    }
+
+    /// Apply the time event that is due at `t`.
+    fn apply_time_event(&mut self, _t: f64, _y: &mut State<N>, _ctx: &EventCtx) -> EventOutcome {
+        EventOutcome::go("time")
+    }
+}
+
+/// Receives the integration as it happens: every accepted (possibly event-shortened) step with its
+/// interpolant, and every event. Dense sampling at user times is done here, from the interpolant.
+pub trait Observer<const N: usize> {
+    /// An accepted step on `[t0, t1]`; `dense(t)` is the step's interpolant for t in [t0, t1].
+    fn step(&mut self, _t0: f64, _t1: f64, _dense: &dyn Fn(f64) -> State<N>) {}
+    /// An event at `t` with the state before and after its reset.
+    fn event(&mut self, _t: f64, _label: &'static str, _before: &State<N>, _after: &State<N>) {}
+}
+
+/// An observer that records nothing.
+pub struct NoObserver;
+impl<const N: usize> Observer<N> for NoObserver {}

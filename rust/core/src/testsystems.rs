@@ -1,0 +1,1 @@
+//! Systems with exact solutions, for tests and the demo.
