@@ -1,1 +1,111 @@
-//! Explicit Euler and classical RK4 with fixed steps.
+//! Explicit Euler and classical RK4 with a fixed step.
+//!
+//! Steps stay on the grid t0 + n dt: a step cut short by an event or a time event is followed by
+//! a short step back onto the grid, so the step sequence does not drift with the events (the
+//! paper 001 integrated with Euler at a fixed 1/3200 ms on such a grid).
+//! The interpolant inside a step is the step polynomial: linear for Euler (exactly what Euler
+//! assumes), cubic Hermite from f at both ends for RK4 (f at the end is the next step's first
+//! stage, so it costs nothing extra).
+
+use super::{Stats, Stepper};
+use crate::error::SolveError;
+use crate::system::{State, System};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FixedKind {
+    Euler,
+    Rk4,
+}
+
+pub struct FixedStep<const N: usize> {
+    kind: FixedKind,
+    dt: f64,
+    t_grid0: f64,
+    f0: State<N>,
+    // The last accepted step, for the interpolant.
+    t_old: f64,
+    h_old: f64,
+    y_old: State<N>,
+    y_new: State<N>,
+    f_old: State<N>,
+    stats: Stats,
+}
+
+impl<const N: usize> FixedStep<N> {
+    pub fn new(kind: FixedKind, dt: f64, t0: f64) -> Self {
+        let z = State::<N>::zeros();
+        FixedStep { kind, dt, t_grid0: t0, f0: z, t_old: t0, h_old: 0.0, y_old: z, y_new: z, f_old: z, stats: Stats::default() }
+    }
+
+    /// The next grid point strictly after `t` (a point closer than 1e-9 dt counts as reached).
+    fn next_grid_point(&self, t: f64) -> f64 {
+        let n = ((t - self.t_grid0) / self.dt + 1e-9).floor() + 1.0;
+        self.t_grid0 + n * self.dt
+    }
+}
+
+impl<const N: usize> Stepper<N> for FixedStep<N> {
+    fn restart<S: System<N>>(&mut self, sys: &S, t: f64, y: &State<N>, _span: f64) {
+        self.f0 = sys.rhs(t, y);
+        self.stats.n_rhs += 1;
+    }
+
+    fn step<S: System<N>>(&mut self, sys: &S, t: f64, y: &State<N>, t_limit: f64) -> Result<(f64, State<N>), SolveError> {
+        let grid = self.next_grid_point(t);
+        let t1 = if grid >= t_limit { t_limit } else { grid };
+        let h = t1 - t;
+        if !(h > 0.0) {
+            return Err(SolveError::StepTooSmall { t, h });
+        }
+        let k1 = self.f0;
+        let y1 = match self.kind {
+            FixedKind::Euler => y + k1 * h,
+            FixedKind::Rk4 => {
+                let k2 = sys.rhs(t + 0.5 * h, &(y + k1 * (0.5 * h)));
+                let k3 = sys.rhs(t + 0.5 * h, &(y + k2 * (0.5 * h)));
+                let k4 = sys.rhs(t1, &(y + k3 * h));
+                self.stats.n_rhs += 3;
+                y + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
+            }
+        };
+        if !y1.iter().all(|v| v.is_finite()) {
+            return Err(SolveError::NonFinite { t: t1 });
+        }
+        self.t_old = t;
+        self.h_old = h;
+        self.y_old = *y;
+        self.y_new = y1;
+        self.f_old = k1;
+        self.f0 = sys.rhs(t1, &y1);
+        self.stats.n_rhs += 1;
+        self.stats.n_steps += 1;
+        self.stats.n_accepted += 1;
+        Ok((t1, y1))
+    }
+
+    fn dense(&self, t: f64) -> State<N> {
+        let s = (t - self.t_old) / self.h_old;
+        match self.kind {
+            FixedKind::Euler => self.y_old + (self.y_new - self.y_old) * s,
+            FixedKind::Rk4 => {
+                // Cubic Hermite on [t_old, t_old + h] from y and f at both ends.
+                let h = self.h_old;
+                let s2 = s * s;
+                let s3 = s2 * s;
+                let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+                let h10 = s3 - 2.0 * s2 + s;
+                let h01 = -2.0 * s3 + 3.0 * s2;
+                let h11 = s3 - s2;
+                self.y_old * h00 + self.f_old * (h10 * h) + self.y_new * h01 + self.f0 * (h11 * h)
+            }
+        }
+    }
+
+    fn derivative(&self) -> &State<N> {
+        &self.f0
+    }
+
+    fn stats(&self) -> Stats {
+        self.stats
+    }
+}

@@ -8,8 +8,11 @@
 pub mod dopri5;
 pub mod fixed;
 
-use crate::error::SolveError;
-use crate::system::{Observer, State, System};
+use crate::error::{check_positive, check_range, SolveError};
+use crate::events::{locate, EventMemory};
+use crate::system::{Direction, EventCtx, Observer, State, System};
+use dopri5::Dopri5;
+use fixed::{FixedKind, FixedStep};
 
 /// Which integrator.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,8 +70,38 @@ pub struct Solution<const N: usize> {
 impl Method {
     /// Check the method's own numbers; the message says what is allowed.
     pub fn validate(&self) -> Result<(), SolveError> {
-        todo!()
+        match *self {
+            Method::Euler { dt } | Method::Rk4 { dt } => check_positive("dt (fixed step)", dt).map(|_| ()),
+            Method::Dopri5 { rtol, atol } => {
+                check_range("rtol", rtol, 1e-14, 1.0)?;
+                check_range("atol", atol, 0.0, f64::MAX)?;
+                Ok(())
+            }
+        }
     }
+
+    /// The fixed step of a fixed-step method.
+    pub fn fixed_step(&self) -> Option<f64> {
+        match *self {
+            Method::Euler { dt } | Method::Rk4 { dt } => Some(dt),
+            Method::Dopri5 { .. } => None,
+        }
+    }
+}
+
+/// One integrator: takes accepted steps and interpolates inside the last one.
+pub trait Stepper<const N: usize> {
+    /// (Re)start at (t, y): evaluate f afresh and choose a first step (no reuse of stages across
+    /// a discontinuity). `span` bounds the first step.
+    fn restart<S: System<N>>(&mut self, sys: &S, t: f64, y: &State<N>, span: f64);
+    /// Take one accepted step from (t, y) that ends at or before `t_limit` (exactly at it when
+    /// the step would pass it). Rejected attempts are retried internally.
+    fn step<S: System<N>>(&mut self, sys: &S, t: f64, y: &State<N>, t_limit: f64) -> Result<(f64, State<N>), SolveError>;
+    /// The interpolant of the last accepted step.
+    fn dense(&self, t: f64) -> State<N>;
+    /// f at the current point (the end of the last accepted step, or the restart point).
+    fn derivative(&self) -> &State<N>;
+    fn stats(&self) -> Stats;
 }
 
 /// Integrate `sys` from (t0, y0) to `t_end` (or until an event says stop).
@@ -81,6 +114,257 @@ pub fn integrate<const N: usize, S: System<N>, O: Observer<N>>(
     opts: &Options,
     obs: &mut O,
 ) -> Result<Solution<N>, SolveError> {
-    let _ = (sys, t0, y0, t_end, method, opts, obs);
-    todo!()
+    method.validate()?;
+    if !t0.is_finite() || t_end.is_nan() || t_end < t0 {
+        return Err(SolveError::InvalidInput(format!("time span [{t0}, {t_end}] must be finite and increasing")));
+    }
+    if !y0.iter().all(|v| v.is_finite()) {
+        return Err(SolveError::InvalidInput("initial state contains NaN or infinity".into()));
+    }
+    match method {
+        Method::Euler { dt } => run(sys, t0, y0, t_end, &mut FixedStep::new(FixedKind::Euler, dt, t0), method, opts, obs),
+        Method::Rk4 { dt } => run(sys, t0, y0, t_end, &mut FixedStep::new(FixedKind::Rk4, dt, t0), method, opts, obs),
+        Method::Dopri5 { rtol, atol } => run(sys, t0, y0, t_end, &mut Dopri5::new(rtol, atol, opts.h_max), method, opts, obs),
+    }
+}
+
+/// The driver loop shared by all steppers: step, look for events on the step's interpolant,
+/// cut the step at the earliest one, reset, restart; land exactly on time events.
+#[allow(clippy::too_many_arguments)]
+fn run<const N: usize, S: System<N>, O: Observer<N>, St: Stepper<N>>(
+    sys: &mut S,
+    t0: f64,
+    y0: State<N>,
+    t_end: f64,
+    stepper: &mut St,
+    method: Method,
+    opts: &Options,
+    obs: &mut O,
+) -> Result<Solution<N>, SolveError> {
+    let mut d = Driver {
+        ctx: EventCtx { fixed_step: method.fixed_step() },
+        opts: *opts,
+        t0,
+        t_end,
+        n_events: 0,
+        last_event_t: f64::NEG_INFINITY,
+        same_instant: 0,
+        memory: EventMemory::default(),
+    };
+    let mut t = t0;
+    let mut y = y0;
+    let mut samples: Vec<f64> = Vec::with_capacity(opts.event_samples + 1);
+
+    // At the start no event has fired: functions at zero are judged by their direction of travel
+    // (an event due at t0 itself, e.g. a body starting on a stop while moving into it, fires now).
+    stepper.restart(sys, t, &y, t_end - t);
+    if d.settle(sys, t, &mut y, None, stepper, obs)? {
+        return Ok(d.finish(t, y, true, stepper));
+    }
+
+    let mut steps = 0usize;
+    while t < t_end {
+        steps += 1;
+        if steps > opts.max_steps {
+            return Err(SolveError::TooManySteps { t, steps: opts.max_steps });
+        }
+        let time_event = sys.next_time_event(t).filter(|&te| te > t && te <= t_end);
+        let t_limit = time_event.unwrap_or(t_end);
+        let (t1, y1) = stepper.step(sys, t, &y, t_limit)?;
+
+        // Sample every active event function at interior points of the interpolant and at the
+        // step end; at the first sub-interval where any crosses, locate each crossing there and
+        // keep the earliest.
+        let n_ev = sys.n_events();
+        let mut hit: Option<(usize, f64)> = None;
+        if n_ev > 0 {
+            samples.clear();
+            for j in 1..=opts.event_samples {
+                samples.push(t + (t1 - t) * (j as f64) / (opts.event_samples as f64 + 1.0));
+            }
+            samples.push(t1);
+            let mut ta = t;
+            for &tb in samples.iter() {
+                let yb = if tb == t1 { y1 } else { stepper.dense(tb) };
+                for k in 0..n_ev {
+                    let (gb, dir) = sys.event(k, tb, &yb);
+                    if !gb.is_finite() {
+                        return Err(SolveError::NonFinite { t: tb });
+                    }
+                    let ga = d.memory.reference[k];
+                    if d.memory.advance(k, dir, gb) {
+                        let ga = ga.unwrap_or(gb);
+                        let tol = opts.event_tol * d.time_scale(tb);
+                        let g = |s: f64| sys.event(k, s, &stepper.dense(s)).0;
+                        let root = locate(g, dir, ta, ga, tb, gb, tol);
+                        if hit.map_or(true, |(_, tr)| root < tr) {
+                            hit = Some((k, root));
+                        }
+                    } else {
+                        d.memory.set(k, gb);
+                    }
+                }
+                if hit.is_some() {
+                    break;
+                }
+                ta = tb;
+            }
+        }
+
+        if let Some((k, te)) = hit {
+            obs.step(t, te, &|s| stepper.dense(s));
+            t = te;
+            y = if te == t1 { y1 } else { stepper.dense(te) };
+            let g_root = sys.event(k, t, &y).0;
+            if d.settle(sys, t, &mut y, Some((k, g_root)), stepper, obs)? {
+                return Ok(d.finish(t, y, true, stepper));
+            }
+            continue;
+        }
+
+        obs.step(t, t1, &|s| stepper.dense(s));
+        t = t1;
+        y = y1;
+        if time_event == Some(t) {
+            let before = y;
+            let out = sys.apply_time_event(t, &mut y, &d.ctx);
+            d.count_event(t)?;
+            obs.event(t, out.label, &before, &y);
+            if out.stop {
+                return Ok(d.finish(t, y, true, stepper));
+            }
+            stepper.restart(sys, t, &y, t_end - t);
+            if d.settle(sys, t, &mut y, None, stepper, obs)? {
+                return Ok(d.finish(t, y, true, stepper));
+            }
+        }
+    }
+    Ok(d.finish(t, y, false, stepper))
+}
+
+/// The driver's bookkeeping between steps: event memory, counters and the Zeno guard.
+struct Driver {
+    ctx: EventCtx,
+    opts: Options,
+    t0: f64,
+    t_end: f64,
+    n_events: usize,
+    last_event_t: f64,
+    same_instant: usize,
+    memory: EventMemory,
+}
+
+impl Driver {
+    /// The time scale against which event tolerances are relative.
+    fn time_scale(&self, t: f64) -> f64 {
+        t.abs().max((self.t_end - self.t0).abs().min(1e300)).max(1e-300)
+    }
+
+    /// Count one event and run the Zeno guard: too many events at one instant is an error.
+    fn count_event(&mut self, t: f64) -> Result<(), SolveError> {
+        self.n_events += 1;
+        if t - self.last_event_t <= 1e3 * self.opts.event_tol * self.time_scale(t) {
+            self.same_instant += 1;
+            if self.same_instant > self.opts.max_events_per_instant {
+                return Err(SolveError::Zeno { t, count: self.same_instant });
+            }
+        } else {
+            self.same_instant = 1;
+        }
+        self.last_event_t = t;
+        Ok(())
+    }
+
+    fn finish<const N: usize, St: Stepper<N>>(&self, t: f64, y: State<N>, stopped: bool, stepper: &St) -> Solution<N> {
+        let mut stats = stepper.stats();
+        stats.n_events = self.n_events;
+        Solution { t, y, stopped_by_event: stopped, stats }
+    }
+
+    /// Apply the reset of a fired event (`fired`: its index and its value at the root), restart
+    /// the stepper and re-arm the event functions; repeat while an event is due at this same
+    /// instant (a reset can make another one due). Returns true when an event said stop.
+    ///
+    fn settle<const N: usize, S: System<N>, St: Stepper<N>, O: Observer<N>>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        y: &mut State<N>,
+        mut fired: Option<(usize, f64)>,
+        stepper: &mut St,
+        obs: &mut O,
+    ) -> Result<bool, SolveError> {
+        loop {
+            if let Some((k, _)) = fired {
+                let before = *y;
+                let out = sys.apply_event(k, t, y, &self.ctx);
+                self.count_event(t)?;
+                obs.event(t, out.label, &before, y);
+                if out.stop {
+                    return Ok(true);
+                }
+                stepper.restart(sys, t, y, self.t_end - t);
+            }
+            let due = arm_events(sys, t, y, stepper.derivative(), fired, self.time_scale(t), &mut self.memory);
+            match due {
+                Some(k) => fired = Some((k, 0.0)),
+                None => return Ok(false),
+            }
+        }
+    }
+}
+
+/// A tiny look ahead along f from (t, y), to judge the direction of travel of a function at zero.
+fn probe_step(scale: f64) -> f64 {
+    1e-9 * scale
+}
+
+/// Arm every event function of the current mode at (t, y) (spec/numerics.md, re-triggering).
+///
+/// A function off zero is armed with its value as reference. A function at zero (exactly, or for
+/// the function that just fired: within `fired_band`, since its root was taken on the
+/// pre-crossing side) is judged by its direction of travel along f:
+/// - moving through zero in its own direction: due now (returned) — unless it is the function
+///   that just fired, which is then merely continuing through the same crossing and waits until
+///   it is clearly off zero;
+/// - moving back to its pre-crossing side (a reversed body leaving a stop): armed at once with a
+///   virtual pre-crossing reference, so a return within the first step is not missed;
+/// - not moving: waits until it moves off zero.
+fn arm_events<const N: usize, S: System<N>>(
+    sys: &S,
+    t: f64,
+    y: &State<N>,
+    f: &State<N>,
+    fired: Option<(usize, f64)>,
+    scale: f64,
+    memory: &mut EventMemory,
+) -> Option<usize> {
+    memory.clear();
+    let dt = probe_step(scale);
+    let y_probe = y + f * dt;
+    let mut due = None;
+    for k in 0..sys.n_events() {
+        let (g, dir) = sys.event(k, t, y);
+        let is_fired = fired.map_or(false, |(kf, _)| kf == k);
+        let band = match fired {
+            Some((kf, g_root)) if kf == k => 2.0 * g_root.abs(),
+            _ => 0.0,
+        };
+        memory.push(g, band);
+        if g.abs() > band {
+            continue;
+        }
+        let (gp, _) = sys.event(k, t + dt, &y_probe);
+        let (through, back) = match dir {
+            Direction::Falling => (gp < 0.0, gp > 0.0),
+            Direction::Rising => (gp > 0.0, gp < 0.0),
+            Direction::Either => (false, false),
+        };
+        if through && !is_fired && due.is_none() {
+            due = Some(k);
+        } else if back {
+            memory.reference[k] = Some(if gp > 0.0 { f64::MIN_POSITIVE } else { -f64::MIN_POSITIVE });
+        }
+    }
+    due
 }
