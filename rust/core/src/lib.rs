@@ -13,6 +13,7 @@ pub mod contact;
 pub mod error;
 pub mod events;
 pub mod models;
+pub mod record;
 pub mod solver;
 pub mod sweep;
 pub mod system;

@@ -104,7 +104,10 @@ impl<const N: usize> Dopri5<N> {
         let der2 = rms_scaled(&(f1 - self.f0), &sk) / h;
         let der12 = der2.abs().max(dnf);
         let h1 = if der12 <= 1e-15 { (h * 1e-3).max(1e-6) } else { (0.01 / der12).powf(0.2) };
-        (100.0 * h).min(h1).min(self.h_max).min(span)
+        // HINIT guesses from |y| / |f|, which is meaningless for a state at zero (a body just
+        // stopped on a stop): never start below 1e4 ulps of t, the controller shrinks if needed.
+        let floor = 1e4 * f64::EPSILON * t.abs();
+        (100.0 * h).min(h1).max(floor).min(self.h_max).min(span)
     }
 }
 

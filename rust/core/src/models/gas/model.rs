@@ -1,0 +1,542 @@
+//! The gas injector of paper 001 in its dimensionless form, as a hybrid [`System`].
+//!
+//! Time is theta = omega_n t; the state is
+//! `[X, X', I, Q, F, Pi]` (all O(1) so that one absolute tolerance suits every component):
+//! - X = x / x_max (lift), X' = dX/dtheta, I = i / (V/R) (eq. 9);
+//! - Q = integral of (flow-area factor * Pi) dtheta, the injected mass in units of the mass scale
+//!   A_FO p_set f(nu) / (sqrt(R' T) omega_n) (eq. 16);
+//! - F = the lagged electromagnetic force (`eddy_current_lag`; constant 0 when the effect is off);
+//! - Pi = p / p_set, the rail pressure ratio (`rail_pressure_drop`; constant 1 when off).
+//!
+//! Equations (spec/gas-injector.md, "Equations"):
+//! - free flight, eq. 10: X'' = (g1 + g2 I)^2 - g3 P + g5 - X - 2 zeta X' - g4 s;
+//! - current with the supply on, eq. 13: I' = (1 - I - (l1 + l2 I) X') / Theta;
+//! - branches "-" (I < I_g) and "+" (I >= I_g) of Fig. 7; the switch is an event both ways;
+//! - impacts at X = 0 and X = 1, eq. 12: X'+ = -sqrt(xi) X'- ([`crate::contact::Contact`] with a
+//!   rest speed of [`REST_SPEED`] and the fixed-step rest rule of [`REST_STEPS`] steps);
+//! - Coulomb friction g4 with stick-slip (Contact's Karnopp machine);
+//! - closed-seat hold (section 3.1 and eq. 17): on the seat the release margin is
+//!   min(F_em - F_em(I0), F_net - g4), I0 = i0(p) / (V/R);
+//! - the pulse end is a time event: I = 0 at once (paper section 1) unless `current_decay`;
+//! - after the pulse the run stops as soon as the needle rests on the seat.
+
+use super::effects::{GasEffects, RAIL_REGULATOR_TAU_MS};
+use super::extra::{GasExtraTerms, GasInputs};
+use super::params::{check_pressure, BranchGroups, DimensionlessParams};
+use crate::contact::{Contact, ContactConfig, ContactEvent, Forces, Motion, Stop};
+use crate::error::SolveError;
+use crate::system::{Direction, EventCtx, EventOutcome, State, System};
+use std::sync::Arc;
+
+/// A rebound slower than this (X' units) ends a cascade of impacts (spec/gas-injector.md: ~1e-6;
+/// below it round-off near the stop feeds energy into the cascade).
+pub const REST_SPEED: f64 = 1e-6;
+/// Fixed-step rest rule: a rebound whose predicted flight is shorter than this many steps rests
+/// (spec/numerics.md: "rebound slower than ~10 h |a|" is 20 steps of flight 2 v / |a|).
+pub const REST_STEPS: f64 = 20.0;
+
+/// Indices of the state vector.
+pub mod idx {
+    pub const LIFT: usize = 0;
+    pub const VELOCITY: usize = 1;
+    pub const CURRENT: usize = 2;
+    pub const FLOW_INTEGRAL: usize = 3;
+    pub const LAGGED_FORCE: usize = 4;
+    pub const RAIL_PRESSURE: usize = 5;
+}
+
+/// Magnetization branch (Fig. 7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Magnetization {
+    /// I < I_g
+    Minus,
+    /// I >= I_g
+    Plus,
+}
+
+/// The discrete mode of the injector.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GasMode {
+    pub motion: Motion,
+    pub branch: Magnetization,
+    /// The coil is connected to the supply.
+    pub supply_on: bool,
+    /// The needle has left the seat at least once.
+    pub left_seat: bool,
+}
+
+/// Coefficients of the right-hand side, computed once per model (no work per step beyond the
+/// arithmetic of the equations).
+#[derive(Clone, Copy, Debug)]
+struct Coeffs {
+    branch: [BranchGroups; 2],
+    inv_theta: [f64; 2],
+    two_zeta: f64,
+    /// P_set = p_set / p_amb
+    p_ratio: f64,
+    /// g3 P_set
+    g3p: f64,
+    g4: f64,
+    g5: f64,
+    i_g: f64,
+    /// F_em(I0) at p_set (the force that lifts the needle off the seat, eq. 17).
+    f_release: f64,
+    /// 1 / (1 - s) of `lift_saturated_flow`
+    area_gain: f64,
+    eddy: bool,
+    inv_tau_eddy: f64,
+    /// R_s / R of `supply_droop`
+    droop: f64,
+    decay: bool,
+    inv_tau_off: f64,
+    gap: f64,
+    rail: bool,
+    /// kappa' of dPi/dtheta = -kappa' a Pi + (1 - Pi) / tau_reg
+    rail_drain: f64,
+    inv_tau_reg: f64,
+}
+
+/// The gas injector at one rail pressure, with effects and optional user terms.
+#[derive(Clone)]
+pub struct GasInjector {
+    params: DimensionlessParams,
+    effects: GasEffects,
+    pressure: f64,
+    c: Coeffs,
+    contact: Contact,
+    branch: Magnetization,
+    supply_on: bool,
+    left_seat: bool,
+    /// Scheduled pulse end (theta); infinite while none is scheduled.
+    pulse_end: f64,
+    /// The last scheduled pulse length (theta), kept for reconstructing inputs after a run.
+    pulse_length: f64,
+    extra: Option<Arc<dyn GasExtraTerms + Send + Sync>>,
+}
+
+impl std::fmt::Debug for GasInjector {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GasInjector")
+            .field("params", &self.params)
+            .field("effects", &self.effects)
+            .field("pressure", &self.pressure)
+            .field("mode", &self.mode())
+            .field("extra", &self.extra.is_some())
+            .finish()
+    }
+}
+
+#[inline]
+fn sq(x: f64) -> f64 {
+    x * x
+}
+
+impl GasInjector {
+    /// The model at rail pressure `pressure` [Pa, absolute], supply on from t = 0 with no pulse end
+    /// scheduled ([`GasInjector::set_pulse_end`] schedules one). Validates everything.
+    pub fn new(params: &DimensionlessParams, effects: &GasEffects, pressure: f64) -> Result<Self, SolveError> {
+        params.validate()?;
+        effects.validate(params.xi)?;
+        check_pressure(pressure)?;
+        let p = params;
+        let w = p.scales.omega_n;
+        let theta_per_ms = 1e-3 * w;
+        let p_ratio = pressure / p.conditions.ambient_pressure;
+        let i0 = p.release_current(pressure);
+        let branch = [p.minus, p.plus];
+        let f_release = {
+            let b = if i0 >= p.i_g { &p.plus } else { &p.minus };
+            sq(b.g1 + b.g2 * i0)
+        };
+        // kappa [bar/mg] -> [Pa/kg]; dPi/dtheta = -kappa m_dot_full(p_set) a Pi / (p_set omega_n).
+        let kappa = effects.rail_compliance * 1e5 / 1e-6;
+        let c = Coeffs {
+            branch,
+            inv_theta: [1.0 / p.minus.theta, 1.0 / p.plus.theta],
+            two_zeta: 2.0 * p.zeta,
+            p_ratio,
+            g3p: p.g3 * p_ratio,
+            g4: p.g4,
+            g5: p.g5,
+            i_g: p.i_g,
+            f_release,
+            area_gain: 1.0 / (1.0 - effects.lift_saturation),
+            eddy: effects.tau_eddy_ms > 0.0,
+            inv_tau_eddy: if effects.tau_eddy_ms > 0.0 { 1.0 / (effects.tau_eddy_ms * theta_per_ms) } else { 0.0 },
+            droop: effects.source_resistance_ohm / p.scales.resistance,
+            decay: effects.tau_off_ms > 0.0,
+            inv_tau_off: if effects.tau_off_ms > 0.0 { 1.0 / (effects.tau_off_ms * theta_per_ms) } else { 0.0 },
+            gap: effects.gap_force_gain,
+            rail: effects.rail_compliance > 0.0,
+            rail_drain: kappa * p.full_open_mass_flow(pressure) / (pressure * w),
+            inv_tau_reg: 1.0 / (RAIL_REGULATOR_TAU_MS * theta_per_ms),
+        };
+        let cfg = ContactConfig {
+            mass: 1.0,
+            lower: Some(0.0),
+            upper: Some(1.0),
+            e_lower: (p.xi + effects.xi_seat_delta).max(0.0).sqrt(),
+            e_upper: p.xi.sqrt(),
+            friction: p.g4 > 0.0,
+            rest_speed: REST_SPEED,
+            rest_steps: REST_STEPS,
+        };
+        let mut sys = GasInjector {
+            params: *p,
+            effects: *effects,
+            pressure,
+            c,
+            contact: Contact::new(cfg, Motion::Resting(Stop::Lower)),
+            branch: Magnetization::Minus,
+            supply_on: true,
+            left_seat: false,
+            pulse_end: f64::INFINITY,
+            pulse_length: f64::INFINITY,
+            extra: None,
+        };
+        let y0 = sys.initial_state();
+        let f = sys.forces(0.0, &y0);
+        sys.contact.motion = Contact::initial_motion(&cfg, 0.0, 0.0, &f);
+        if !matches!(sys.contact.motion, Motion::Resting(Stop::Lower)) {
+            sys.left_seat = true;
+        }
+        Ok(sys)
+    }
+
+    /// Add user-defined slot terms (an extra needle force, coil voltage, flow-area factor).
+    pub fn with_extra(mut self, extra: Arc<dyn GasExtraTerms + Send + Sync>) -> Self {
+        self.extra = Some(extra);
+        self
+    }
+
+    pub fn params(&self) -> &DimensionlessParams {
+        &self.params
+    }
+    pub fn effects(&self) -> &GasEffects {
+        &self.effects
+    }
+    /// The set rail pressure [Pa].
+    pub fn pressure(&self) -> f64 {
+        self.pressure
+    }
+    /// theta units per millisecond (omega_n * 1e-3).
+    pub fn theta_per_ms(&self) -> f64 {
+        1e-3 * self.params.scales.omega_n
+    }
+    /// I0 = i0(p_set) / (V/R) (eq. 17).
+    pub fn release_current(&self) -> f64 {
+        self.params.release_current(self.pressure)
+    }
+
+    /// The needle on the seat, no current, no flow, lagged force at F_static(0), rail at p_set.
+    pub fn initial_state(&self) -> State<6> {
+        let b = &self.c.branch[0];
+        let f0 = if self.c.eddy { sq(b.g1) } else { 0.0 };
+        State::<6>::from([0.0, 0.0, 0.0, 0.0, f0, 1.0])
+    }
+
+    /// Schedule the end of the pulse at theta = `t_end` (the supply is on from t = 0).
+    pub fn set_pulse_end(&mut self, t_end: f64) {
+        self.pulse_end = t_end;
+        self.pulse_length = t_end;
+    }
+
+    pub fn mode(&self) -> GasMode {
+        GasMode { motion: self.contact.motion, branch: self.branch, supply_on: self.supply_on, left_seat: self.left_seat }
+    }
+
+    /// The injected mass so far [kg] (eq. 16).
+    #[inline]
+    pub fn mass_kg(&self, y: &State<6>) -> f64 {
+        self.params.mass_scale(self.pressure) * y[idx::FLOW_INTEGRAL]
+    }
+
+    /// The full-open mass flow at the set pressure [kg/s].
+    pub fn full_open_mass_flow(&self) -> f64 {
+        self.params.full_open_mass_flow(self.pressure)
+    }
+
+    /// Static magnetic force (g1 + g2 I)^2 of the current branch (eq. 10).
+    #[inline]
+    fn f_static(&self, i: f64) -> f64 {
+        let b = &self.c.branch[self.branch as usize];
+        sq(b.g1 + b.g2 * i)
+    }
+
+    /// The force on the needle from the coil: static or lagged, times the gap factor.
+    #[inline]
+    fn em_force(&self, y: &State<6>) -> f64 {
+        let base = if self.c.eddy { y[idx::LAGGED_FORCE] } else { self.f_static(y[idx::CURRENT]) };
+        base * (1.0 + self.c.gap * y[idx::LIFT])
+    }
+
+    #[inline]
+    fn pressure_ratio_factor(&self, y: &State<6>) -> f64 {
+        if self.c.rail {
+            y[idx::RAIL_PRESSURE]
+        } else {
+            1.0
+        }
+    }
+
+    #[inline]
+    fn inputs(&self, y: &State<6>, supply_on: bool) -> GasInputs {
+        GasInputs { supply_on, pressure_ratio: self.c.p_ratio * self.pressure_ratio_factor(y), em_force: self.em_force(y) }
+    }
+
+    /// Net applied force without friction (eq. 10's right-hand side minus X and damping).
+    #[inline]
+    fn applied(&self, t: f64, y: &State<6>) -> f64 {
+        let pr = self.pressure_ratio_factor(y);
+        let mut applied =
+            self.em_force(y) - self.c.g3p * pr + self.c.g5 - y[idx::LIFT] - self.c.two_zeta * y[idx::VELOCITY];
+        if let Some(extra) = &self.extra {
+            applied += extra.needle_force(t, y, &self.inputs(y, self.supply_on));
+        }
+        applied
+    }
+
+    /// Forces on the needle (dimensionless, eq. 10) and its release margins.
+    fn forces(&self, t: f64, y: &State<6>) -> Forces {
+        let applied = self.applied(t, y);
+        let pr = self.pressure_ratio_factor(y);
+        let f_release = if self.c.rail { self.release_force(pr) } else { self.c.f_release };
+        let g4 = self.c.g4;
+        Forces {
+            applied,
+            kinetic: g4,
+            static_bound: g4,
+            // Closed-seat hold (spec): both the static EM force must reach F_em(I0) and the
+            // free-flight net force must beat friction.
+            release_lower: (self.em_force(y) - f_release).min(applied - g4),
+            release_upper: -applied - g4,
+        }
+    }
+
+    /// F_em(I0) at the sagging rail pressure Pi p_set (`rail_pressure_drop`).
+    fn release_force(&self, pr: f64) -> f64 {
+        let p = &self.params;
+        let i0 = p.release_current(self.pressure * pr);
+        let b = if i0 >= p.i_g { &p.plus } else { &p.minus };
+        sq(b.g1 + b.g2 * i0)
+    }
+
+    /// The flow-area factor a(X) = min(1, X / (1 - s)) (eq. 16 with `lift_saturated_flow`),
+    /// clamped at 0 against stage values just below the seat.
+    #[inline]
+    fn area(&self, t: f64, y: &State<6>, supply_on: bool) -> f64 {
+        let a = (y[idx::LIFT] * self.c.area_gain).clamp(0.0, 1.0);
+        match &self.extra {
+            Some(extra) => a * extra.flow_area_factor(t, y, &self.inputs(y, supply_on)).max(0.0),
+            None => a,
+        }
+    }
+
+    /// After a reset that changed the forces (branch switch, pulse end), put the body in the mode
+    /// the new forces demand: an event function that already has the "wrong" sign would never
+    /// see its crossing.
+    fn settle(&mut self, t: f64, y: &State<6>) {
+        if y[idx::VELOCITY] != 0.0 {
+            return;
+        }
+        let f = self.forces(t, y);
+        let before = self.contact.motion;
+        self.contact.motion = match before {
+            Motion::Resting(Stop::Lower) if f.release_lower > 0.0 => Motion::Free(1),
+            Motion::Resting(Stop::Upper) if f.release_upper > 0.0 => Motion::Free(-1),
+            Motion::Resting(s) => Motion::Resting(s),
+            Motion::Stuck => self.contact.after_zero_velocity(&f),
+            Motion::Free(_) => Contact::initial_motion(&self.contact.cfg, y[idx::LIFT], 0.0, &f),
+        };
+        if before == Motion::Resting(Stop::Lower) && self.contact.motion != before {
+            self.left_seat = true;
+        }
+    }
+
+    /// After the pulse, resting on the seat: can the drive still grow and lift the needle again?
+    /// Only a lagged force still rising towards F_static(I) can.
+    fn can_stop(&self, y: &State<6>) -> bool {
+        !self.c.eddy || y[idx::LAGGED_FORCE] >= self.f_static(y[idx::CURRENT])
+    }
+
+    fn closed_for_good(&self, y: &State<6>) -> bool {
+        !self.supply_on && self.contact.motion == Motion::Resting(Stop::Lower) && self.can_stop(y)
+    }
+
+    /// Is the branch-switch event active (can I cross I_g)?
+    #[inline]
+    fn branch_event_active(&self) -> bool {
+        self.supply_on || self.c.decay
+    }
+
+    /// Is the "lagged force at its peak" event active (see `can_stop`)?
+    #[inline]
+    fn peak_event_active(&self) -> bool {
+        !self.supply_on && self.c.eddy && self.contact.motion == Motion::Resting(Stop::Lower)
+    }
+
+    /// Apply the pulse-end reset now (the supply disconnects): I = 0 at once (paper: "instantaneous
+    /// drop") unless `current_decay`; stops when the needle rests on the seat.
+    pub fn end_pulse(&mut self, t: f64, y: &mut State<6>) -> EventOutcome {
+        self.supply_on = false;
+        self.pulse_end = f64::INFINITY;
+        if !self.c.decay {
+            y[idx::CURRENT] = 0.0;
+            self.branch = Magnetization::Minus;
+        }
+        self.settle(t, y);
+        if self.closed_for_good(y) {
+            EventOutcome::stop("pulse_end")
+        } else {
+            EventOutcome::go("pulse_end")
+        }
+    }
+
+    /// One recorded sample in SI.
+    pub fn sample(&self, t: f64, y: &State<6>) -> super::output::Sample {
+        let p = &self.params;
+        let w = p.scales.omega_n;
+        let supply_on = t < self.pulse_length;
+        let pr = self.pressure_ratio_factor(y);
+        super::output::Sample {
+            t_s: t / w,
+            lift: y[idx::LIFT],
+            lift_m: y[idx::LIFT] * p.scales.x_max,
+            velocity_m_s: y[idx::VELOCITY] * p.scales.x_max * w,
+            current_a: y[idx::CURRENT] * p.current_scale(),
+            mass_flow_kg_s: self.full_open_mass_flow() * self.area(t, y, supply_on) * pr,
+            mass_kg: self.mass_kg(y),
+            pressure_pa: self.pressure * pr,
+        }
+    }
+}
+
+impl System<6> for GasInjector {
+    fn rhs(&self, t: f64, y: &State<6>) -> State<6> {
+        let c = &self.c;
+        let v = y[idx::VELOCITY];
+        let i = y[idx::CURRENT];
+        let pr = self.pressure_ratio_factor(y);
+        let mut dy = State::<6>::zeros();
+        // Needle (eq. 10); resting or stuck: no motion.
+        if let Motion::Free(_) = self.contact.motion {
+            let f = Forces { applied: self.applied(t, y), kinetic: c.g4, ..Forces::default() };
+            dy[idx::LIFT] = v;
+            dy[idx::VELOCITY] = self.contact.acceleration(&f);
+        }
+        // Coil (eq. 13 with `supply_droop`; `current_decay` after the pulse).
+        let b = self.branch as usize;
+        if self.supply_on {
+            let g = &c.branch[b];
+            let mut drive = 1.0 - c.droop * i;
+            if let Some(extra) = &self.extra {
+                drive += extra.coil_voltage(t, y, &self.inputs(y, true));
+            }
+            dy[idx::CURRENT] = (drive - i - (g.l1 + g.l2 * i) * v) * c.inv_theta[b];
+        } else if c.decay {
+            dy[idx::CURRENT] = -i * c.inv_tau_off;
+        }
+        // Flow (eqs. 15-16): dQ/dtheta = a(X) Pi.
+        let a = self.area(t, y, self.supply_on);
+        dy[idx::FLOW_INTEGRAL] = a * pr;
+        if c.eddy {
+            dy[idx::LAGGED_FORCE] = (self.f_static(i) - y[idx::LAGGED_FORCE]) * c.inv_tau_eddy;
+        }
+        if c.rail {
+            dy[idx::RAIL_PRESSURE] = -c.rail_drain * a * pr + (1.0 - pr) * c.inv_tau_reg;
+        }
+        dy
+    }
+
+    fn n_events(&self) -> usize {
+        self.contact.n_events() + self.branch_event_active() as usize + self.peak_event_active() as usize
+    }
+
+    fn event(&self, k: usize, t: f64, y: &State<6>) -> (f64, Direction) {
+        let nc = self.contact.n_events();
+        if k < nc {
+            let needs_forces = matches!(self.contact.kind(k), ContactEvent::Release(_) | ContactEvent::Slip(_));
+            let f = if needs_forces { self.forces(t, y) } else { Forces::default() };
+            return self.contact.event(k, y[idx::LIFT], y[idx::VELOCITY], &f);
+        }
+        if k == nc && self.branch_event_active() {
+            let g = y[idx::CURRENT] - self.c.i_g;
+            return match self.branch {
+                Magnetization::Minus => (g, Direction::Rising),
+                Magnetization::Plus => (g, Direction::Falling),
+            };
+        }
+        // The lagged force stops rising: F_static(I) - F falls through 0.
+        (self.f_static(y[idx::CURRENT]) - y[idx::LAGGED_FORCE], Direction::Falling)
+    }
+
+    fn apply_event(&mut self, k: usize, t: f64, y: &mut State<6>, ctx: &EventCtx) -> EventOutcome {
+        let nc = self.contact.n_events();
+        if k < nc {
+            // Forces with the needle at rest: what holds it on a stop or in the guide.
+            let mut at_rest = *y;
+            at_rest[idx::VELOCITY] = 0.0;
+            if let ContactEvent::Impact(stop) = self.contact.kind(k) {
+                at_rest[idx::LIFT] = if stop == Stop::Lower { 0.0 } else { 1.0 };
+            }
+            let f = self.forces(t, &at_rest);
+            let (mut x, mut v) = (y[idx::LIFT], y[idx::VELOCITY]);
+            let raw = self.contact.apply(k, &mut x, &mut v, &f, ctx);
+            y[idx::LIFT] = x;
+            y[idx::VELOCITY] = v;
+            let label = match raw {
+                "impact_lower" => "impact_seat",
+                "impact_upper" => "impact_stop",
+                "rest_lower" => "rest_seat",
+                "rest_upper" => "rest_stop",
+                "release_lower" => {
+                    self.left_seat = true;
+                    "release_seat"
+                }
+                "release_upper" => "release_stop",
+                other => other,
+            };
+            if self.closed_for_good(y) {
+                return EventOutcome::stop(label);
+            }
+            return EventOutcome::go(label);
+        }
+        if k == nc && self.branch_event_active() {
+            let label = match self.branch {
+                Magnetization::Minus => {
+                    self.branch = Magnetization::Plus;
+                    "branch_plus"
+                }
+                Magnetization::Plus => {
+                    self.branch = Magnetization::Minus;
+                    "branch_minus"
+                }
+            };
+            self.settle(t, y);
+            if self.closed_for_good(y) {
+                return EventOutcome::stop(label);
+            }
+            return EventOutcome::go(label);
+        }
+        // Lagged force at its peak while resting on the seat after the pulse: it only falls now.
+        if self.contact.motion == Motion::Resting(Stop::Lower) && !self.supply_on {
+            return EventOutcome::stop("force_peak");
+        }
+        EventOutcome::go("force_peak")
+    }
+
+    fn next_time_event(&self, t: f64) -> Option<f64> {
+        if self.supply_on && self.pulse_end.is_finite() && self.pulse_end > t {
+            Some(self.pulse_end)
+        } else {
+            None
+        }
+    }
+
+    fn apply_time_event(&mut self, t: f64, y: &mut State<6>, _ctx: &EventCtx) -> EventOutcome {
+        if self.supply_on && self.pulse_end.is_finite() && t >= self.pulse_end {
+            return self.end_pulse(t, y);
+        }
+        EventOutcome::go("time")
+    }
+}

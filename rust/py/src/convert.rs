@@ -1,0 +1,57 @@
+//! Conversions shared by every binding: integrator choice, error mapping, array checks.
+
+use jetcore_core::{Method, Options, SolveError};
+use numpy::PyReadonlyArray1;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+
+/// Map a core error to a Python exception: bad input is a `ValueError`, an integration failure a
+/// `RuntimeError`; the message is the core's own.
+pub fn to_py_err(e: SolveError) -> PyErr {
+    match e {
+        SolveError::InvalidInput(m) => PyValueError::new_err(m),
+        other => PyRuntimeError::new_err(other.to_string()),
+    }
+}
+
+/// Build a [`Method`] from the Python-facing arguments and check it.
+/// `dt` is in the model's own time unit (the caller converts from ms).
+pub fn method_from(name: &str, rtol: f64, atol: f64, dt: f64) -> PyResult<Method> {
+    let m = match name.to_ascii_lowercase().as_str() {
+        "dopri5" | "rk45" => Method::Dopri5 { rtol, atol },
+        "rk4" => Method::Rk4 { dt },
+        "euler" => Method::Euler { dt },
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "unknown integrator {other:?}; allowed: 'dopri5', 'rk4', 'euler'"
+            )))
+        }
+    };
+    m.validate().map_err(to_py_err)?;
+    Ok(m)
+}
+
+/// Default options with a given number of interior event samples.
+pub fn options(event_samples: usize) -> Options {
+    Options { event_samples, ..Options::default() }
+}
+
+/// A 1-D float64 array as a Vec, with the array's name in every error.
+pub fn vec1(name: &str, a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
+    let s = a
+        .as_slice()
+        .map_err(|_| PyValueError::new_err(format!("{name} must be a contiguous 1-D float64 array")))?;
+    if let Some(i) = s.iter().position(|v| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!("{name}[{i}] = {} is not a finite number", s[i])));
+    }
+    Ok(s.to_vec())
+}
+
+/// Check a scalar is finite.
+pub fn finite(name: &str, v: f64) -> PyResult<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(PyValueError::new_err(format!("{name} = {v} is not a finite number")))
+    }
+}

@@ -1,0 +1,337 @@
+"""Independent pure-Python reference of the needle-free jet-injector base model (paper 000).
+
+Source: "A Computational Model of a Controllable Needle-Free Jet Injector"
+(``/work/shared/seeds/000_*.txt``) as this project reads it in
+``/work/shared/spec/jet-injector.md`` ("spec" below), with the spec's default parameter set,
+regularised friction (eq. 5, v_e = 0.01 m/s) and C_BF = 1.1. Written from the paper and the spec
+only, without looking at the Rust model; it uses nothing from ``jetcore``.
+
+State ``y = [I, y1, v1, y2, v2, P, vol]`` in SI units:
+current [A], coil displacement from its start [m] and velocity [m/s], piston-tip advance into
+the ampoule [m] and velocity [m/s], fluid pressure [Pa] (gauge, >= 0), delivered volume [m^3].
+
+Positions are displacements from the start. With y1(0) = y2(0) - L_p (spring relaxed, spec) the
+tip compression of eqs. 1-2, y1 + L_p - y2, equals (coil displacement - tip displacement), so
+L_p drops out.
+
+Pressure P >= 0 is handled with an event, so that P is clamped at 0 *exactly*: while the fluid is
+pressurised ("wet" mode) eq. 7 runs with the orifice flow; when P falls to 0 (the piston
+retracts after the pulse) the run switches to a "slack" mode with P = 0, no flow and no negative
+pressure, and returns to "wet" when the piston moves forward again (v2 crosses 0 upwards).
+Inside a wet step the Runge-Kutta stages may probe P slightly below 0 just before the event; the
+orifice term uses sqrt(max(P, 0)) there, i.e. no flow at P <= 0 (spec: orifice flow only while
+P > 0), which keeps the stages real without changing any accepted P > 0 state.
+
+Public API: :class:`JetParams`, :func:`simulate`, :func:`steady_state`, :func:`friction_force`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Dict, List, Optional
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+__all__ = ["JetParams", "JetEvent", "JetResult", "simulate", "steady_state", "friction_force",
+           "DEFAULT"]
+
+WET, SLACK = "wet", "slack"
+
+
+@dataclass(frozen=True)
+class JetParams:
+    """The spec's default set (SI). Paper values: D_C, D_P, F_P, C_CFF, C_TA, C_VF, B_af,
+    orifice radius, Bl. Lost with Table II, chosen by the spec: R, L, m_c, m_p, K_p, A_p, L_f,
+    rho, C_BF."""
+
+    R_ohm: float = 8.4
+    L_H: float = 8.4e-3  # tau = L / R = 1 ms (paper section II)
+    Bl_N_per_A: float = 8.98  # constant force factor (spec: bl_variation is an effect)
+    m_c_kg: float = 0.06
+    m_p_kg: float = 0.002
+    K_p_N_per_m: float = 1.0e5
+    D_C_Ns_per_m: float = 15.0
+    D_P_Ns_per_m: float = 0.01
+    F_P_N: float = 4.0  # friction preload, eq. 4
+    C_CFF_m2: float = 9e-6  # pressure-dependent Coulomb friction, eq. 4
+    C_BF: float = 1.1  # breakaway / Coulomb ratio (spec default)
+    C_TA_s_per_m: float = 5.0  # Stribeck transition, eq. 3
+    C_VF_Ns_per_m: float = 9.36  # viscous friction, eq. 3
+    v_e_m_per_s: float = 0.01  # eq. 5 regularisation band (spec)
+    B_af_Pa: float = 6.4e8  # effective bulk modulus, eq. 6 text
+    orifice_radius_m: float = 96e-6
+    A_p_m2: float = 9.62e-6  # 3.5 mm bore
+    L_f_m: float = 0.035  # fluid column length at y2 = 0 (eq. 7 denominator, spec reading)
+    rho_kg_per_m3: float = 1000.0
+
+    @property
+    def A_o_m2(self) -> float:
+        return math.pi * self.orifice_radius_m ** 2
+
+
+DEFAULT = JetParams()
+
+
+def friction_force(v: float, P: float, p: JetParams = DEFAULT) -> float:
+    """Piston friction F_fr [N] (eqs. 3-5): Coulomb F_C = F_P + C_CFF P with a Stribeck hump
+    (C_BF - 1) and viscous C_VF v; a straight line through zero for |v| <= v_e (eq. 5)."""
+    F_C = p.F_P_N + p.C_CFF_m2 * P  # eq. 4
+    av = abs(v)
+    if av <= p.v_e_m_per_s:
+        ve = p.v_e_m_per_s
+        f_ve = F_C * (1.0 + (p.C_BF - 1.0) * math.exp(-p.C_TA_s_per_m * ve)) + p.C_VF_Ns_per_m * ve
+        return f_ve * v / ve  # eq. 5
+    stribeck = F_C * (1.0 + (p.C_BF - 1.0) * math.exp(-p.C_TA_s_per_m * av))
+    return math.copysign(stribeck, v) + p.C_VF_Ns_per_m * v  # eq. 3
+
+
+@dataclass(frozen=True)
+class JetEvent:
+    t_ms: float
+    kind: str
+
+
+@dataclass
+class JetResult:
+    """Trajectory at every accepted solver step (plus event and breakpoint states)."""
+
+    t_ms: np.ndarray
+    current_A: np.ndarray
+    coil_position_mm: np.ndarray  # displacement from the start
+    coil_velocity_m_s: np.ndarray
+    piston_position_mm: np.ndarray  # tip advance into the ampoule from the start
+    piston_velocity_m_s: np.ndarray
+    pressure_MPa: np.ndarray
+    jet_speed_m_s: np.ndarray  # eq. 8
+    volume_uL: np.ndarray  # delivered volume, integral of A_o v_jet
+    events: List[JetEvent]
+    summary: Dict[str, float]
+    nfev: int
+    n_segments: int
+    params: JetParams = field(repr=False)
+
+
+def _rhs_factory(p: JetParams, volt: float, mode: str):
+    Bl, R, L = p.Bl_N_per_A, p.R_ohm, p.L_H
+    mc, mp, Kp = p.m_c_kg, p.m_p_kg, p.K_p_N_per_m
+    DC, DP, Ap = p.D_C_Ns_per_m, p.D_P_Ns_per_m, p.A_p_m2
+    Baf, Lf, rho = p.B_af_Pa, p.L_f_m, p.rho_kg_per_m3
+    Ao = p.A_o_m2
+    ratio = Ao / Ap
+    wet = mode == WET
+
+    def rhs(_t, y):
+        I, y1, v1, y2, v2, P, _vol = y
+        dI = (volt - R * I - Bl * v1) / L  # coil circuit, L dI/dt = V - R I - Bl dy1/dt
+        spring = Kp * (y2 - y1)  # K_p (y2 - y1 - L_p) in displacement coordinates
+        dv1 = (Bl * I - DC * v1 + spring) / mc  # eq. 1
+        Ffr = friction_force(v2, P, p)
+        dv2 = (-DP * v2 - spring - Ffr - P * Ap) / mp  # eq. 2
+        if wet:
+            vj = math.sqrt(2.0 * max(P, 0.0) / rho)  # eq. 8 (no flow at P <= 0)
+            dP = ((Baf + P) * v2 - Baf * ratio * vj) / (Lf - y2)  # eq. 7, L_f - y2 column
+            dvol = Ao * vj
+        else:
+            dP = 0.0
+            dvol = 0.0
+        return [dI, v1, dv1, v2, dv2, dP, dvol]
+
+    return rhs
+
+
+def _validate(voltage, duration_ms, t_end_ms, rtol, atol):
+    for name, val in (("voltage", voltage), ("duration_ms", duration_ms), ("t_end_ms", t_end_ms)):
+        if not (isinstance(val, (int, float)) and math.isfinite(val)):
+            raise ValueError(f"{name} = {val!r}: must be a finite number")
+    if not -1000.0 <= voltage <= 1000.0:
+        raise ValueError(f"voltage = {voltage}: allowed range is [-1000, 1000] V")
+    if not 0.0 <= duration_ms <= 1000.0:
+        raise ValueError(f"duration_ms = {duration_ms}: allowed range is [0, 1000] ms")
+    if not 0.0 < t_end_ms <= 2000.0:
+        raise ValueError(f"t_end_ms = {t_end_ms}: allowed range is (0, 2000] ms")
+    if not (0.0 < rtol < 1.0) or not (0.0 < atol < 1.0):
+        raise ValueError(f"rtol = {rtol}, atol = {atol}: both must lie in (0, 1)")
+
+
+def simulate(
+    voltage: float = 304.0,
+    duration_ms: float = 25.0,
+    t_end_ms: Optional[float] = None,
+    rtol: float = 1e-8,
+    atol: Optional[np.ndarray] = None,
+    params: Optional[JetParams] = None,
+    method: str = "DOP853",
+) -> JetResult:
+    """Step response: ``voltage`` [V] for ``duration_ms``, then 0 V (driver short), from rest.
+
+    ``t_end_ms`` defaults to ``duration_ms + 10``. ``atol`` defaults to per-state absolute
+    tolerances scaled to each state's size (1e-9 A, 1e-12 m, 1e-9 m/s, 1e-2 Pa, 1e-16 m^3)
+    times rtol/1e-8.
+
+    ``summary``: ``steady_jet_speed_m_s`` = time mean of the jet speed over the last third of
+    the (simulated part of the) pulse, computed exactly as delivered volume / (A_o * window);
+    ``peak_jet_speed_m_s`` and its time, ``peak_pressure_MPa``, ``peak_current_A`` (maxima
+    located by non-terminal events on dP/dt = 0 and dI/dt = 0, so not limited to step
+    points), ``delivered_volume_uL`` (at t_end), ``piston_stroke_mm`` / ``coil_stroke_mm`` at
+    the end of the pulse (or at t_end if earlier), ``max_piston_position_mm``.
+    """
+    p = DEFAULT if params is None else params
+    if t_end_ms is None:
+        t_end_ms = duration_ms + 10.0
+    _validate(voltage, duration_ms, t_end_ms, rtol, 1e-9 if atol is None else 1e-9)
+    if atol is None:
+        atol = np.array([1e-9, 1e-12, 1e-9, 1e-12, 1e-9, 1e-2, 1e-16]) * (rtol / 1e-8)
+
+    T = duration_ms * 1e-3
+    t_end = t_end_ms * 1e-3
+    T_sim = min(T, t_end)  # part of the pulse that is simulated
+    # Breakpoints: start of the last third of the simulated pulse (for the exact time mean),
+    # pulse end (voltage step), end of the run.
+    breakpoints = sorted({b for b in (2.0 * T_sim / 3.0, T_sim, t_end) if b > 0.0})
+    bp_state: Dict[float, np.ndarray] = {}
+
+    y = np.zeros(7)
+    mode = WET  # P = 0 and the fluid is at rest: eq. 7 gives dP/dt = 0 until the piston moves
+    t = 0.0
+    events: List[JetEvent] = []
+    ts: List[np.ndarray] = []
+    ys: List[np.ndarray] = []
+    peak_P = (0.0, 0.0)
+    peak_I = (0.0, 0.0)
+    nfev = 0
+    n_segments = 0
+
+    bp_iter = iter(breakpoints)
+    t_bp = next(bp_iter)
+    while True:
+        volt = voltage if t < T else 0.0
+        rhs = _rhs_factory(p, volt, mode)
+
+        evs = []
+        if mode == WET:
+            ev_p = lambda _t, yy: yy[5]  # noqa: E731 - P reaches 0 (retraction)
+            ev_p.terminal, ev_p.direction = True, -1.0
+            ev_peak = lambda _t, yy, rhs=rhs: rhs(_t, yy)[5]  # noqa: E731 - dP/dt = 0, max
+            ev_peak.terminal, ev_peak.direction = False, -1.0
+            evs += [ev_p, ev_peak]
+        else:
+            ev_v = lambda _t, yy: yy[4]  # noqa: E731 - piston moves forward again
+            ev_v.terminal, ev_v.direction = True, 1.0
+            evs.append(ev_v)
+        ev_ipeak = lambda _t, yy, rhs=rhs: rhs(_t, yy)[0]  # noqa: E731 - dI/dt = 0, max
+        ev_ipeak.terminal, ev_ipeak.direction = False, -1.0
+        evs.append(ev_ipeak)
+        peak_events = [k for k, e in enumerate(evs) if not e.terminal]
+
+        sol = solve_ivp(rhs, (t, t_bp), y, method=method, rtol=rtol, atol=atol, events=evs)
+        nfev += sol.nfev
+        n_segments += 1
+        if sol.status == -1:
+            raise RuntimeError(f"solve_ivp failed at t = {t} s: {sol.message}")
+        ts.append(sol.t)
+        ys.append(sol.y)
+        for k in peak_events:
+            for te, ye in zip(sol.t_events[k], sol.y_events[k]):
+                if evs[k] is ev_ipeak:
+                    if ye[0] > peak_I[1]:
+                        peak_I = (te, ye[0])
+                elif ye[5] > peak_P[1]:
+                    peak_P = (te, ye[5])
+        t = float(sol.t[-1])
+        y = sol.y[:, -1].copy()
+
+        if sol.status == 1:
+            if mode == WET:
+                # P reached 0: clamp it exactly; the column goes slack (no flow, no suction).
+                y[5] = 0.0
+                mode = SLACK
+                events.append(JetEvent(t * 1e3, "pressure_zero"))
+            else:
+                mode = WET
+                events.append(JetEvent(t * 1e3, "piston_forward"))
+            continue
+
+        bp_state[t_bp] = y.copy()
+        if t_bp == T_sim and T_sim == T and T < t_end:
+            events.append(JetEvent(t * 1e3, "pulse_end"))
+        nxt = next(bp_iter, None)
+        if nxt is None:
+            break
+        t_bp = nxt
+
+    tt = np.concatenate(ts)
+    yy = np.concatenate(ys, axis=1)
+    for i in range(yy.shape[1]):  # include step points in the maxima
+        if yy[5, i] > peak_P[1]:
+            peak_P = (tt[i], yy[5, i])
+        if yy[0, i] > peak_I[1]:
+            peak_I = (tt[i], yy[0, i])
+
+    rho, Ao = p.rho_kg_per_m3, p.A_o_m2
+    jet = np.sqrt(2.0 * np.maximum(yy[5], 0.0) / rho)
+    t_window = T_sim / 3.0
+    y_a = bp_state.get(2.0 * T_sim / 3.0)
+    y_b = bp_state[T_sim]
+    steady = (y_b[6] - y_a[6]) / (Ao * t_window) if (y_a is not None and t_window > 0) else 0.0
+    summary = {
+        "steady_jet_speed_m_s": float(steady),
+        "peak_jet_speed_m_s": float(math.sqrt(2.0 * peak_P[1] / rho)),
+        "peak_jet_speed_time_ms": float(peak_P[0] * 1e3),
+        "peak_pressure_MPa": float(peak_P[1] * 1e-6),
+        "peak_current_A": float(peak_I[1]),
+        "peak_current_time_ms": float(peak_I[0] * 1e3),
+        "delivered_volume_uL": float(y[6] * 1e9),
+        "delivered_volume_at_pulse_end_uL": float(y_b[6] * 1e9),
+        "piston_stroke_mm": float(y_b[3] * 1e3),
+        "coil_stroke_mm": float(y_b[1] * 1e3),
+        "max_piston_position_mm": float(yy[3].max() * 1e3),
+    }
+    return JetResult(
+        t_ms=tt * 1e3,
+        current_A=yy[0],
+        coil_position_mm=yy[1] * 1e3,
+        coil_velocity_m_s=yy[2],
+        piston_position_mm=yy[3] * 1e3,
+        piston_velocity_m_s=yy[4],
+        pressure_MPa=yy[5] * 1e-6,
+        jet_speed_m_s=jet,
+        volume_uL=yy[6] * 1e9,
+        events=events,
+        summary=summary,
+        nfev=nfev,
+        n_segments=n_segments,
+        params=p,
+    )
+
+
+def steady_state(voltage: float = 304.0, params: Optional[JetParams] = None) -> Dict[str, float]:
+    """Closed-form sliding steady state (spec "Steady state in closed form"): with v the common
+    coil/piston speed, P = rho v_jet^2 / 2, v = B_af / (B_af + P) (A_o / A_p) v_jet and
+    Bl (V - Bl v) / R = P A_p + F_C (1 + (C_BF - 1) exp(-C_TA v)) + (D_C + D_P + C_VF) v."""
+    p = DEFAULT if params is None else params
+    rho, Baf = p.rho_kg_per_m3, p.B_af_Pa
+    ratio = p.A_o_m2 / p.A_p_m2
+
+    def parts(vj):
+        P = 0.5 * rho * vj * vj
+        v = Baf / (Baf + P) * ratio * vj
+        drive = p.Bl_N_per_A * (voltage - p.Bl_N_per_A * v) / p.R_ohm
+        F_C = p.F_P_N + p.C_CFF_m2 * P
+        load = (
+            P * p.A_p_m2
+            + F_C * (1.0 + (p.C_BF - 1.0) * math.exp(-p.C_TA_s_per_m * v))
+            + (p.D_C_Ns_per_m + p.D_P_Ns_per_m + p.C_VF_Ns_per_m) * v
+        )
+        return P, v, drive - load
+
+    vj = brentq(lambda x: parts(x)[2], 1e-6, 2000.0, xtol=1e-12, rtol=1e-14)
+    P, v, _ = parts(vj)
+    return {
+        "jet_speed_m_s": vj,
+        "pressure_MPa": P * 1e-6,
+        "piston_speed_m_s": v,
+        "current_A": (voltage - p.Bl_N_per_A * v) / p.R_ohm,
+    }
