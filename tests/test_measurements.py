@@ -370,7 +370,7 @@ def test_not_utf8_names_the_line(tmp_path):
     path = tmp_path / "latin1.csv"
     path.write_bytes((GAS_HEADER + "\n" + GAS_OK_1 + "\ngas_injector,e\xe9,9,1,injected_mass,,1,\n")
                      .encode("latin-1"))
-    with pytest.raises(MeasurementError, match=r":3: column .*UTF-8"):
+    with pytest.raises(MeasurementError, match=r":3: column experiment: not UTF-8"):
         load(path)
 
 
@@ -429,7 +429,8 @@ def cell(x):
     return "" if x is None else (repr(x) if isinstance(x, float) else x)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=40, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(table=gas_tables())
 def test_round_trip_on_generated_tables(tmp_path, table):
     rows, order, extras = table

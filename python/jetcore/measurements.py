@@ -29,7 +29,7 @@ from __future__ import annotations
 import csv
 import io
 import os
-from typing import Any, Callable, Iterable, Mapping, NamedTuple, Optional, Union
+from typing import Any, Callable, Iterable, Mapping, NamedTuple, NoReturn, Optional, Union
 
 import numpy as np
 import pandas as pd
@@ -107,7 +107,7 @@ _STANDARD = ("model", "experiment", "quantity", "time_ms", "value", "std")
 _KNOWN_NAMES = frozenset(_STANDARD) | {c for conds in CONDITIONS.values() for c in conds}
 # A plain decimal number; Python's float() also takes "1_000", "nan", "infinity", which a
 # measurement file should not contain.
-_NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
+_NUMBER = r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"  # ASCII digits only
 _NON_FINITE = {"nan", "+nan", "-nan", "inf", "+inf", "-inf", "infinity", "+infinity", "-infinity"}
 
 
@@ -156,15 +156,18 @@ class Measurements:
     validation. The object is immutable: :attr:`frame` returns a copy.
     """
 
-    __slots__ = ("_frame", "_model", "_source", "_experiments", "_conditions")
-
     # -- construction -------------------------------------------------------------------------
 
     def __init__(self, frame: pd.DataFrame, source: str = "<frame>") -> None:
-        """Validate ``frame`` (same rules as a file); prefer :meth:`from_frame`."""
-        built = Measurements.from_frame(frame, source=source)
-        for name in Measurements.__slots__:
-            setattr(self, name, getattr(built, name))
+        """Validate a DataFrame laid out like the CSV; the same as :meth:`from_frame`."""
+        if not isinstance(frame, pd.DataFrame):
+            raise TypeError(f"Measurements expects a pandas DataFrame, got {type(frame).__name__}")
+        columns = [str(c).strip() for c in frame.columns]
+        _check_header(columns, source)
+        table = {name: frame.iloc[:, i].to_numpy() for i, name in enumerate(columns)}
+        lines = np.arange(2, len(frame) + 2)  # the lines write_csv would put the rows on
+        validated, model = _validate(columns, table, lines, source, all_text=False)
+        self._set(validated, model, source)
 
     @classmethod
     def read_csv(cls, path: PathLike) -> "Measurements":
@@ -177,7 +180,7 @@ class Measurements:
         with open(source, "rb") as handle:
             data = handle.read()
         columns, table, lines = _read_table(data, source)
-        frame, model = _validate(columns, table, lines, source, _identity)
+        frame, model = _validate(columns, table, lines, source, all_text=True)
         return cls._trusted(frame, model, source)
 
     @classmethod
@@ -185,27 +188,25 @@ class Measurements:
         """Validate a DataFrame laid out like the CSV (one observation per row).
 
         Numbers may be numeric dtypes or text; NaN/None in ``time_ms``, ``std`` or a condition
-        column means an empty cell. Errors name ``source`` and LINE = row position + 2, the line
-        the row would occupy in the CSV written by :meth:`write_csv`.
+        column means an empty cell; unknown columns are kept with their dtype. Errors name
+        ``source`` and LINE = row position + 2, the line the row would occupy in the CSV
+        written by :meth:`write_csv`.
         """
-        if not isinstance(frame, pd.DataFrame):
-            raise TypeError(f"from_frame expects a pandas DataFrame, got {type(frame).__name__}")
-        columns = [str(c).strip() for c in frame.columns]
-        _check_header(columns, source)
-        table = {name: frame.iloc[:, i].to_numpy() for i, name in enumerate(columns)}
-        lines = np.arange(2, len(frame) + 2)
-        validated, model = _validate(columns, table, lines, source, _frame_cells_to_text)
-        return cls._trusted(validated, model, source)
+        return cls(frame, source)
 
     @classmethod
     def _trusted(cls, frame: pd.DataFrame, model: str, source: str) -> "Measurements":
+        """Wrap a frame that is already valid (a validated one, or whole experiments of it)."""
         self = object.__new__(cls)
+        self._set(frame, model, source)
+        return self
+
+    def _set(self, frame: pd.DataFrame, model: str, source: str) -> None:
         self._frame = frame.reset_index(drop=True)
         self._model = model
         self._source = source
         self._experiments = list(pd.unique(self._frame["experiment"]))
-        self._conditions = None
-        return self
+        self._conditions: Optional[dict[str, dict[str, float]]] = None
 
     # -- writing ------------------------------------------------------------------------------
 
@@ -222,7 +223,7 @@ class Measurements:
             if name in ("model", "experiment", "quantity"):
                 texts.append([str(x) for x in column])
             elif name in _STANDARD or name in CONDITIONS[self._model]:
-                texts.append([_format_number(x) for x in column.tolist()])
+                texts.append(_format_numbers(column.tolist()))
             else:
                 texts.append([_format_extra(x) for x in column])
         with open(os.fspath(path), "w", encoding="utf-8", newline="") as handle:
@@ -332,7 +333,7 @@ class Measurements:
             values = self.conditions(experiment)
             if wanted is not None and experiment not in wanted:
                 continue
-            if any(name not in values or values[name] != float(v) for name, v in conditions.items()):
+            if any(values.get(name) != float(v) for name, v in conditions.items()):
                 continue
             if predicate is not None and not predicate(dict(values)):
                 continue
@@ -396,55 +397,71 @@ class Measurements:
 # Reading a CSV into columns of text, keeping line numbers
 
 
-def _identity(cells: np.ndarray) -> np.ndarray:
-    return cells
-
-
 def _read_table(data: bytes, source: str) -> tuple[list[str], dict[str, np.ndarray], np.ndarray]:
+    """Header, columns of raw cell text and the 1-based line each data row starts on."""
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
         line = data.count(b"\n", 0, err.start) + 1
-        raise MeasurementError(source, line, "?", f"not UTF-8 text (byte {data[err.start]:#04x})")
-    physical = io.StringIO(text, newline="").readlines()
+        line_start = data.rfind(b"\n", 0, err.start) + 1
+        field = data.count(b",", line_start, err.start)  # ignores quoting: a hint, not a parse
+        header = data.split(b"\n", 1)[0].decode("utf-8", "replace").split(",")
+        column = header[field].strip() if field < len(header) else f"#{field + 1}"
+        raise MeasurementError(
+            source, line, column, f"not UTF-8 text (byte {data[err.start]:#04x})"
+        ) from None
     reader = csv.reader(io.StringIO(text, newline=""), strict=True)
-    header: Optional[list[str]] = None
-    rows: list[list[str]] = []
-    lines: list[int] = []
-    while True:
-        start = reader.line_num + 1  # each record starts on the line after the previous one
-        try:
-            row = next(reader)
-        except StopIteration:
-            break
-        except csv.Error as err:
-            record = "".join(physical[start - 1 : max(reader.line_num, start)])
-            field = _quote_error_field(record)
-            column = header[field] if header is not None and field < len(header) else f"#{field + 1}"
-            raise MeasurementError(source, start, column, f"bad CSV quoting: {err}") from None
-        if not row or (len(row) == 1 and not row[0].strip()):
-            continue  # blank line
-        if header is None:
-            header = [name.strip() for name in row]
-            _check_header(header, source)
-            continue
-        if len(row) != len(header):
-            if len(row) < len(header):
-                column = header[len(row)]
-                problem = f"row has {len(row)} cells, the header has {len(header)}: cell missing"
-            else:
-                column = f"#{len(header) + 1} (beyond the header)"
-                problem = f"row has {len(row)} cells, the header has {len(header)}"
-            raise MeasurementError(source, start, column, problem)
-        rows.append(row)
-        lines.append(start)
-    if header is None:
+    try:
+        records = [(row, reader.line_num) for row in reader]
+    except csv.Error:
+        _raise_quoting_error(text, source)
+    # A record starts on the line after the previous one ended (blank lines are records too).
+    ends = np.array([end for _, end in records], dtype=np.int64)
+    starts = np.concatenate(([1], ends[:-1] + 1)) if len(records) else ends
+    rows = [row for row, _ in records]
+    blank = np.array([not row or (len(row) == 1 and not row[0].strip()) for row in rows], bool)
+    keep = np.flatnonzero(~blank)
+    if keep.size == 0:
         raise MeasurementError(
             source, 1, "model", f"empty file: expected a header row ({','.join(_STANDARD)},...)"
         )
+    header = [name.strip() for name in rows[keep[0]]]
+    _check_header(header, source)
+    body = keep[1:]
+    rows = [rows[i] for i in body]
+    lines = starts[body]
+    widths = np.fromiter(map(len, rows), dtype=np.int64, count=len(rows))
+    ragged = np.flatnonzero(widths != len(header))
+    if ragged.size:
+        width = int(widths[ragged[0]])
+        if width < len(header):
+            column = header[width]
+            problem = f"row has {width} cells, the header has {len(header)}: cell missing"
+        else:
+            column = f"#{len(header) + 1} (beyond the header)"
+            problem = f"row has {width} cells, the header has {len(header)}"
+        raise MeasurementError(source, int(lines[ragged[0]]), column, problem)
     columns_text = list(zip(*rows)) if rows else [() for _ in header]
     table = {name: np.array(cells, dtype=object) for name, cells in zip(header, columns_text)}
-    return header, table, np.array(lines, dtype=np.int64)
+    return header, table, lines
+
+
+def _raise_quoting_error(text: str, source: str) -> NoReturn:
+    """Re-read record by record to say where the CSV quoting breaks."""
+    physical = io.StringIO(text, newline="").readlines()
+    reader = csv.reader(io.StringIO(text, newline=""), strict=True)
+    header: Optional[list[str]] = None
+    while True:
+        start = reader.line_num + 1
+        try:
+            row = next(reader)
+        except (csv.Error, StopIteration) as err:
+            record = "".join(physical[start - 1 : max(reader.line_num, start)])
+            field = _quote_error_field(record)
+            column = header[field] if header and field < len(header) else f"#{field + 1}"
+            raise MeasurementError(source, start, column, f"bad CSV (quoting?): {err}") from None
+        if header is None and row and any(cell.strip() for cell in row):
+            header = [name.strip() for name in row]
 
 
 def _quote_error_field(record: str) -> int:
@@ -482,13 +499,8 @@ def _check_header(columns: list[str], source: str) -> None:
         seen[name] = index
 
 
-def _frame_cells_to_text(cells: np.ndarray) -> np.ndarray:
-    missing = pd.isna(cells)
-    return np.array(["" if m else str(x) for x, m in zip(cells, missing)], dtype=object)
-
-
 # --------------------------------------------------------------------------------------------
-# Validation: text columns -> canonical frame
+# Validation: columns of cells -> canonical frame
 
 
 class _Problems:
@@ -513,36 +525,74 @@ class _Problems:
             raise MeasurementError(self.source, line, column, problem)
 
 
+class _Cells:
+    """The input columns: text cells (a file, or a text column of a DataFrame) as stripped
+    strings on demand, numeric DataFrame columns kept as numbers (NaN = empty cell)."""
+
+    def __init__(self, table: Mapping[str, np.ndarray], all_text: bool) -> None:
+        self.table = table
+        self.all_text = all_text  # every cell is already a str (read from a file)
+        self._text: dict[str, np.ndarray] = {}
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.table
+
+    def is_numeric(self, name: str) -> bool:
+        return not self.all_text and self.table[name].dtype.kind in "fiu"
+
+    def text(self, name: str) -> np.ndarray:
+        if name not in self._text:
+            raw = self.table[name]
+            if self.all_text:
+                cells = raw
+            else:  # a DataFrame column: None/NaN is an empty cell
+                missing = pd.isna(raw)
+                cells = np.array(["" if m else str(x) for x, m in zip(raw, missing)], dtype=object)
+            self._text[name] = pd.Series(cells, dtype=object).str.strip().to_numpy()
+        return self._text[name]
+
+    def cell(self, name: str, row: int) -> str:
+        """One cell as text, for messages."""
+        if self.is_numeric(name):
+            return _format_number(self.table[name][row])
+        return str(self.text(name)[row])
+
+    def numbers(self, name: str, problems: _Problems, *, allow_empty: bool) -> np.ndarray:
+        """The column as floats (NaN = empty cell), recording cells that are not numbers."""
+        if self.is_numeric(name):
+            values = self.table[name].astype(float)
+            empty = np.isnan(values)
+            problems.first(
+                np.isinf(values), name,
+                lambda r: f"{name} = {values[r]}: NaN and infinity are not measurements",
+            )
+        else:
+            cells = self.text(name)
+            text = pd.Series(cells, dtype=object)
+            empty = (text == "").to_numpy()
+            numeric = text.str.fullmatch(_NUMBER).fillna(False).to_numpy(dtype=bool)
+            values = np.full(len(cells), np.nan)
+            if numeric.any():
+                values[numeric] = text[numeric].astype(float).to_numpy()
+
+            def bad_text(row: int) -> str:
+                if cells[row].lower() in _NON_FINITE:
+                    return f"{name} = {_show(cells[row])}: NaN and infinity are not measurements"
+                return f"{name} = {_show(cells[row])} is not a number"
+
+            problems.first(~empty & ~numeric, name, bad_text)
+            problems.first(
+                numeric & ~np.isfinite(values), name,
+                lambda r: f"{name} = {_show(cells[r])} overflows to infinity",
+            )
+        if not allow_empty:
+            problems.first(empty, name, lambda r: f"{name} is empty; a number is required")
+        return values
+
+
 def _show(cell: Any) -> str:
     text = repr(cell)
     return text if len(text) <= 40 else text[:37] + "..."
-
-
-def _parse_numbers(
-    cells: np.ndarray, column: str, problems: _Problems, *, allow_empty: bool
-) -> np.ndarray:
-    """Parse a column of stripped text into floats (NaN for empty), recording bad cells."""
-    text = pd.Series(cells, dtype=object)
-    empty = (text == "").to_numpy()
-    numeric = text.str.fullmatch(_NUMBER).fillna(False).to_numpy(dtype=bool)
-    values = np.full(len(cells), np.nan)
-    if numeric.any():
-        values[numeric] = text[numeric].astype(float).to_numpy()
-
-    def bad_text(row: int) -> str:
-        cell = cells[row]
-        if cell.lower() in _NON_FINITE:
-            return f"{column} = {_show(cell)}: NaN and infinity are not measurements"
-        return f"{column} = {_show(cell)} is not a number"
-
-    problems.first(~empty & ~numeric, column, bad_text)
-    problems.first(
-        numeric & ~np.isfinite(values), column,
-        lambda row: f"{column} = {_show(cells[row])} overflows to infinity",
-    )
-    if not allow_empty:
-        problems.first(empty, column, lambda row: f"{column} is empty; a number is required")
-    return values
 
 
 def _validate(
@@ -550,7 +600,7 @@ def _validate(
     table: Mapping[str, np.ndarray],
     lines: np.ndarray,
     source: str,
-    to_text: Callable[[np.ndarray], np.ndarray],
+    all_text: bool,
 ) -> tuple[pd.DataFrame, str]:
     for name in _REQUIRED:
         if name not in table:
@@ -558,21 +608,14 @@ def _validate(
     n = len(lines)
     if n == 0:
         raise MeasurementError(source, 2, "model", "no data rows after the header")
-
-    text: dict[str, np.ndarray] = {}
-
-    def cells(name: str) -> np.ndarray:
-        if name not in text:
-            text[name] = pd.Series(to_text(table[name]), dtype=object).str.strip().to_numpy()
-        return text[name]
+    cells = _Cells(table, all_text)
 
     # Stage 1: one known model for the whole file (its quantities and conditions differ, and one
     # Measurements feeds one model).
     problems = _Problems(source, columns, lines)
-    model_cells = cells("model")
-    known_model = np.isin(model_cells, MODELS)
+    model_cells = cells.text("model")
     problems.first(
-        ~known_model, "model",
+        ~np.isin(model_cells, MODELS), "model",
         lambda r: f"unknown model {_show(model_cells[r])} (known: {', '.join(MODELS)})",
     )
     problems.raise_first()
@@ -590,9 +633,9 @@ def _validate(
 
     # Stage 2: every cell on its own.
     quantities = QUANTITIES[model]
-    experiment = cells("experiment")
+    experiment = cells.text("experiment")
     problems.first(experiment == "", "experiment", lambda r: "experiment id is empty")
-    quantity = cells("quantity")
+    quantity = cells.text("quantity")
     known_quantity = np.isin(quantity, list(quantities))
 
     def unknown_quantity(row: int) -> str:
@@ -602,38 +645,40 @@ def _validate(
         return f"{_show(name)} is not a {model} quantity{hint}"
 
     problems.first(~known_quantity, "quantity", unknown_quantity)
-    value = _parse_numbers(cells("value"), "value", problems, allow_empty=False)
+    value = cells.numbers("value", problems, allow_empty=False)
     std = np.full(n, np.nan)
-    if "std" in table:
-        std = _parse_numbers(cells("std"), "std", problems, allow_empty=True)
-        problems.first(std < 0, "std", lambda r: f"std = {cells('std')[r]} is negative")
-    is_trace = np.array([quantities.get(q, Quantity("", "")).kind == "trace" for q in quantity])
+    if "std" in cells:
+        std = cells.numbers("std", problems, allow_empty=True)
+        problems.first(std < 0, "std", lambda r: f"std = {cells.cell('std', r)} is negative")
+    trace_names = [q for q, spec in quantities.items() if spec.kind == "trace"]
+    is_trace = np.isin(quantity, trace_names)
     is_scalar = known_quantity & ~is_trace
     time_ms = np.full(n, np.nan)
-    if "time_ms" in table:
-        time_ms = _parse_numbers(cells("time_ms"), "time_ms", problems, allow_empty=True)
+    if "time_ms" in cells:
+        time_ms = cells.numbers("time_ms", problems, allow_empty=True)
+        no_time = np.isnan(time_ms)  # empty cell (a bad one is reported above)
+        if not cells.is_numeric("time_ms"):
+            no_time = cells.text("time_ms") == ""
         problems.first(
-            is_trace & (cells("time_ms") == ""), "time_ms",
-            lambda r: f"trace quantity {quantity[r]} needs time_ms",
+            is_trace & no_time, "time_ms", lambda r: f"trace quantity {quantity[r]} needs time_ms"
         )
         problems.first(
-            is_scalar & (cells("time_ms") != ""), "time_ms",
+            is_scalar & ~no_time, "time_ms",
             lambda r: f"scalar quantity {quantity[r]} must leave time_ms empty",
         )
     else:
         problems.first(
-            is_trace, "time_ms",
-            lambda r: f"trace quantity {quantity[r]} needs a time_ms column",
+            is_trace, "time_ms", lambda r: f"trace quantity {quantity[r]} needs a time_ms column"
         )
     condition_values: dict[str, np.ndarray] = {}
     for name, spec in conditions_spec.items():
-        if name not in table:
+        if name not in cells:
             continue
-        values = _parse_numbers(cells(name), name, problems, allow_empty=not spec.required)
+        values = cells.numbers(name, problems, allow_empty=not spec.required)
         if spec.positive:
             problems.first(
                 values <= 0, name,
-                lambda r, name=name, unit=spec.unit: f"{name} = {cells(name)[r]} {unit} "
+                lambda r, name=name, unit=spec.unit: f"{name} = {cells.cell(name, r)} {unit} "
                 "must be > 0",
             )
         condition_values[name] = values
@@ -647,15 +692,15 @@ def _validate(
         same = (values == reference) | (np.isnan(values) & np.isnan(reference))
         problems.first(
             ~same, name,
-            lambda r, name=name: f"{name} = {_show(cells(name)[r])} differs from "
-            f"{_show(cells(name)[first_row[r]])} on line {lines[first_row[r]]} for experiment "
-            f"{experiment[r]}; conditions must be the same on every row of an experiment",
+            lambda r, name=name: f"{name} = {_show(cells.cell(name, r))} differs from "
+            f"{_show(cells.cell(name, first_row[r]))} on line {lines[first_row[r]]} for "
+            f"experiment {experiment[r]}; conditions must be the same on every row of an "
+            "experiment",
         )
     quantity_code, _ = pd.factorize(quantity)
-    _check_trace_times(
-        is_trace, experiment_code, quantity_code, time_ms, experiment, quantity, lines, problems,
-        cells("time_ms") if "time_ms" in table else None,
-    )
+    show_time = (lambda r: cells.cell("time_ms", r))
+    _check_trace_times(is_trace, experiment_code, quantity_code, time_ms, experiment, quantity,
+                       lines, problems, show_time)
     _check_scalar_duplicates(is_scalar, experiment_code, quantity_code, experiment, quantity,
                              lines, problems)
     if model == "jet_injector":
@@ -678,7 +723,7 @@ def _validate(
 
 
 def _check_trace_times(is_trace, experiment_code, quantity_code, time_ms, experiment, quantity,
-                       lines, problems, time_text) -> None:
+                       lines, problems, show_time) -> None:
     """Times strictly increase in file order within each (experiment, quantity) trace."""
     rows = np.flatnonzero(is_trace)
     if rows.size < 2:
@@ -688,37 +733,36 @@ def _check_trace_times(is_trace, experiment_code, quantity_code, time_ms, experi
     same_trace = (experiment_code[previous] == experiment_code[current]) & (
         quantity_code[previous] == quantity_code[current]
     )
-    repeated = same_trace & (time_ms[current] == time_ms[previous])
-    backwards = same_trace & (time_ms[current] < time_ms[previous])
     before = np.full(len(time_ms), -1)
     before[current] = previous
-    mask_repeated = np.zeros(len(time_ms), dtype=bool)
-    mask_repeated[current[repeated]] = True
-    mask_backwards = np.zeros(len(time_ms), dtype=bool)
-    mask_backwards[current[backwards]] = True
+    repeated = np.zeros(len(time_ms), dtype=bool)
+    repeated[current[same_trace & (time_ms[current] == time_ms[previous])]] = True
+    backwards = np.zeros(len(time_ms), dtype=bool)
+    backwards[current[same_trace & (time_ms[current] < time_ms[previous])]] = True
     problems.first(
-        mask_repeated, "time_ms",
-        lambda r: f"duplicate sample: time_ms = {time_text[r]} already on line {lines[before[r]]} "
+        repeated, "time_ms",
+        lambda r: f"duplicate sample: time_ms = {show_time(r)} already on line {lines[before[r]]} "
         f"for experiment {experiment[r]}, quantity {quantity[r]}",
     )
     problems.first(
-        mask_backwards, "time_ms",
-        lambda r: f"trace times must increase: time_ms = {time_text[r]} after "
-        f"{time_text[before[r]]} on line {lines[before[r]]} (experiment {experiment[r]}, "
+        backwards, "time_ms",
+        lambda r: f"trace times must increase: time_ms = {show_time(r)} after "
+        f"{show_time(before[r])} on line {lines[before[r]]} (experiment {experiment[r]}, "
         f"quantity {quantity[r]})",
     )
 
 
 def _check_scalar_duplicates(is_scalar, experiment_code, quantity_code, experiment, quantity,
                              lines, problems) -> None:
+    """At most one value of a scalar quantity per experiment."""
     rows = np.flatnonzero(is_scalar)
     keys = pd.DataFrame({"e": experiment_code[rows], "q": quantity_code[rows]})
     duplicate = np.zeros(len(experiment_code), dtype=bool)
     duplicate[rows[keys.duplicated().to_numpy()]] = True
 
     def problem(r: int) -> str:
-        same = rows[(experiment_code[rows] == experiment_code[r]) & (quantity_code[rows] ==
-                                                                    quantity_code[r])]
+        same = rows[(experiment_code[rows] == experiment_code[r])
+                    & (quantity_code[rows] == quantity_code[r])]
         return (f"duplicate: {quantity[r]} of experiment {experiment[r]} already given on line "
                 f"{lines[same[0]]}")
 
@@ -746,11 +790,12 @@ def _check_jet_input(experiment_code, quantity, condition_values, experiment, pr
 
 def _format_number(x: float) -> str:
     """Shortest text that reads back to the same float (repr), ``9.0`` as ``9``; NaN as empty."""
-    x = float(x)
-    if np.isnan(x):
-        return ""
-    text = repr(x)
-    return text[:-2] if text.endswith(".0") else text
+    return _format_numbers([x])[0]
+
+
+def _format_numbers(values: Iterable[float]) -> list[str]:
+    texts = [repr(float(x)) for x in values]
+    return ["" if t == "nan" else t[:-2] if t.endswith(".0") else t for t in texts]
 
 
 def _format_extra(x: Any) -> str:

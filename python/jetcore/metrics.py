@@ -68,8 +68,11 @@ def metrics(
     r2 = None
     if np.ptp(y) > 0:
         deviation = y - y.mean()
-        scale = max(max_abs, float(np.abs(deviation).max()))
-        r2 = 1.0 - float(np.sum((r / scale) ** 2)) / float(np.sum((deviation / scale) ** 2))
+        spread = float(np.abs(deviation).max())
+        ratio = 0.0
+        if max_abs > 0:
+            ratio = float(np.sum((r / max_abs) ** 2)) / float(np.sum((deviation / spread) ** 2))
+        r2 = 1.0 - ratio * (max_abs / spread) * (max_abs / spread)
     chi2 = None
     if sigma is not None and np.all(sigma > 0):  # NaN (unknown) compares False
         chi2 = float(np.sum((r / sigma) ** 2))
@@ -120,8 +123,9 @@ def breakdown(
     ``by`` picks the regions from ``BREAKDOWNS``:
 
     - ``"pressure"``: per ``pressure_bar`` value ("current, 9 bar");
-    - ``"injection_zone"``: ``injection_time_ms < zone_boundary_ms`` (the bounce zone, where
-      opening bounces shape the chart) vs ``>=`` (the linear zone), labelled with the injection
+    - ``"injection_zone"``: ``injection_time_ms < zone_boundary_ms`` (the bounce zone: at 9 bar
+      the opening bounces last ~4 ms and the chart is non-monotonic below it, spec
+      gas-injector.md) vs ``>=`` (the linear zone), labelled with the injection
       times actually present ("injected_mass, injection time 1.00-3.95 ms (bounce zone, < 4 ms)");
     - ``"time_window"``: trace samples per window of ``time_windows_ms`` edges (ms, increasing;
       windows [e0, e1), [e1, e2), ..., the last one closed), scalars excluded ("current, 0-2 ms");

@@ -14,13 +14,21 @@ Positions are displacements from the start. With y1(0) = y2(0) - L_p (spring rel
 tip compression of eqs. 1-2, y1 + L_p - y2, equals (coil displacement - tip displacement), so
 L_p drops out.
 
-Pressure P >= 0 is handled with an event, so that P is clamped at 0 *exactly*: while the fluid is
-pressurised ("wet" mode) eq. 7 runs with the orifice flow; when P falls to 0 (the piston
-retracts after the pulse) the run switches to a "slack" mode with P = 0, no flow and no negative
-pressure, and returns to "wet" when the piston moves forward again (v2 crosses 0 upwards).
-Inside a wet step the Runge-Kutta stages may probe P slightly below 0 just before the event; the
-orifice term uses sqrt(max(P, 0)) there, i.e. no flow at P <= 0 (spec: orifice flow only while
-P > 0), which keeps the stages real without changing any accepted P > 0 state.
+Pressure P >= 0 (spec: orifice flow only while P > 0, no negative pressure) is handled in two
+layers:
+
+1. An event clamps P at 0 *exactly* where it matters: while the fluid is pressurised ("wet"
+   mode) eq. 7 runs with the orifice flow; when P falls to 0 (the piston retracts after the
+   pulse) the run switches to a "slack" mode with P = 0 exactly, no flow, no suction, and
+   returns to "wet" when the piston moves forward again (v2 crosses 0 upwards).
+2. max(0, P) inside the wet right-hand side and in the reported pressure / jet speed. Reason:
+   near P = 0 with the piston creeping (v2 ~ 1e-5 m/s, the quasi-static pressure of eq. 7 is
+   rho/2 (A_p v2 / A_o)^2 ~ mPa) the orifice term sqrt(P) is infinitely stiff, and an explicit
+   Runge-Kutta step overshoots the state below 0 by up to ~1 Pa (tightening atol on P to 1e-6 Pa
+   cuts this to 1e-3 Pa at 60x the cost). The fluid cannot carry tension, so such a state acts
+   and is reported as P = 0. It only happens at the start (t < 0.05 ms) and in the slow
+   settling after the pulse. With the defaults the steady and peak jet speeds, peak pressure and
+   volume do not change in their 7th digit.
 
 Public API: :class:`JetParams`, :func:`simulate`, :func:`steady_state`, :func:`friction_force`.
 """
@@ -124,14 +132,15 @@ def _rhs_factory(p: JetParams, volt: float, mode: str):
     wet = mode == WET
 
     def rhs(_t, y):
-        I, y1, v1, y2, v2, P, _vol = y
+        I, y1, v1, y2, v2, P_state, _vol = y
+        P = P_state if P_state > 0.0 else 0.0  # module docstring, layer 2: no tension
         dI = (volt - R * I - Bl * v1) / L  # coil circuit, L dI/dt = V - R I - Bl dy1/dt
         spring = Kp * (y2 - y1)  # K_p (y2 - y1 - L_p) in displacement coordinates
         dv1 = (Bl * I - DC * v1 + spring) / mc  # eq. 1
         Ffr = friction_force(v2, P, p)
         dv2 = (-DP * v2 - spring - Ffr - P * Ap) / mp  # eq. 2
         if wet:
-            vj = math.sqrt(2.0 * max(P, 0.0) / rho)  # eq. 8 (no flow at P <= 0)
+            vj = math.sqrt(2.0 * P / rho)  # eq. 8
             dP = ((Baf + P) * v2 - Baf * ratio * vj) / (Lf - y2)  # eq. 7, L_f - y2 column
             dvol = Ao * vj
         else:
@@ -140,6 +149,35 @@ def _rhs_factory(p: JetParams, volt: float, mode: str):
         return [dI, v1, dv1, v2, dv2, dP, dvol]
 
     return rhs
+
+
+class _Latched:
+    """Event function that is ignored while it sits at exactly zero at the start of a segment
+    (numerics.md, "Events", fix 3): scipy treats g = 0 -> g <= 0 between the first two step
+    ends as a crossing and would fire again at the restart point. Until g leaves zero on its
+    non-triggering side it reports a constant of that sign, so no crossing can be seen."""
+
+    def __init__(self, fn, direction: float, t0: float, y0, until: "Optional[_Latched]" = None,
+                 latch: bool = True):
+        self.fn = fn
+        self.direction = direction
+        self.terminal = True
+        self.armed = (not latch) or fn(t0, y0) != 0.0
+        self.sign = -direction  # the side the function must leave zero on
+        # Optional gate: once the ``until`` latch is armed this event is switched off for the
+        # rest of the segment. scipy evaluates the events in list order, so put ``until`` first.
+        self.until = until
+
+    def __call__(self, t, y):
+        if self.until is not None and self.until.armed:
+            return self.sign
+        g = self.fn(t, y)
+        if not self.armed:
+            if g * self.sign > 0.0:
+                self.armed = True
+            else:
+                return self.sign
+        return g
 
 
 def _validate(voltage, duration_ms, t_end_ms, rtol, atol):
@@ -181,7 +219,7 @@ def simulate(
     p = DEFAULT if params is None else params
     if t_end_ms is None:
         t_end_ms = duration_ms + 10.0
-    _validate(voltage, duration_ms, t_end_ms, rtol, 1e-9 if atol is None else 1e-9)
+    _validate(voltage, duration_ms, t_end_ms, rtol, 1e-9)
     if atol is None:
         atol = np.array([1e-9, 1e-12, 1e-9, 1e-12, 1e-9, 1e-2, 1e-16]) * (rtol / 1e-8)
 
@@ -212,15 +250,31 @@ def simulate(
 
         evs = []
         if mode == WET:
-            ev_p = lambda _t, yy: yy[5]  # noqa: E731 - P reaches 0 (retraction)
-            ev_p.terminal, ev_p.direction = True, -1.0
+            # P reaches 0 (retraction). Every wet segment starts at P = 0 (t = 0, or the piston
+            # moves forward again), so this event is latched until P has left zero; while P is
+            # still pinned at 0, the piston stopping (v2 crossing 0 downwards) ends the wet
+            # phase instead (it cannot compress the column any more).
+            ev_p = _Latched(lambda _t, yy: yy[5], -1.0, t, y)
+            evs.append(ev_p)
+            ev_stop = None
+            if not ev_p.armed:  # not latched: from v2 = 0 it must fire if v2 falls
+                ev_stop = _Latched(lambda _t, yy: yy[4], -1.0, t, y, until=ev_p, latch=False)
+                evs.append(ev_stop)
             ev_peak = lambda _t, yy, rhs=rhs: rhs(_t, yy)[5]  # noqa: E731 - dP/dt = 0, max
             ev_peak.terminal, ev_peak.direction = False, -1.0
-            evs += [ev_p, ev_peak]
+            evs.append(ev_peak)
         else:
-            ev_v = lambda _t, yy: yy[4]  # noqa: E731 - piston moves forward again
+            # The piston moves forward again: eq. 7 then raises P at once. A slack phase that
+            # starts while the piston still creeps forward (P hit 0 at the round-off end of the
+            # quasi-static balance of eq. 7, P ~ mPa) is ended when that creep speed doubles.
+            v0 = float(y[4])
+            ev_v = lambda _t, yy, v0=max(v0, 0.0): yy[4] - 2.0 * v0  # noqa: E731
             ev_v.terminal, ev_v.direction = True, 1.0
             evs.append(ev_v)
+            if v0 > 0.0:
+                ev_v2 = lambda _t, yy: yy[4]  # noqa: E731
+                ev_v2.terminal, ev_v2.direction = True, 1.0
+                evs.append(ev_v2)
         ev_ipeak = lambda _t, yy, rhs=rhs: rhs(_t, yy)[0]  # noqa: E731 - dI/dt = 0, max
         ev_ipeak.terminal, ev_ipeak.direction = False, -1.0
         evs.append(ev_ipeak)
@@ -245,10 +299,18 @@ def simulate(
 
         if sol.status == 1:
             if mode == WET:
-                # P reached 0: clamp it exactly; the column goes slack (no flow, no suction).
+                # P reached 0 (or the piston stopped with P pinned at 0): clamp P exactly; the
+                # column goes slack (no flow, no suction). The stored event state is the root
+                # P = 0 (brentq leaves |P| at round-off level): store the clamped value.
                 y[5] = 0.0
+                ys[-1][5, -1] = 0.0
                 mode = SLACK
-                events.append(JetEvent(t * 1e3, "pressure_zero"))
+                fired_p = len(sol.t_events[evs.index(ev_p)]) > 0
+                # "pressure_zero": the piston retracts and the jet stops. "creep_stop": P = 0
+                # reached while the piston creeps forward at round-off pressure (mPa), or the
+                # piston stopped with P still pinned at 0.
+                kind = "pressure_zero" if (fired_p and y[4] < 0.0) else "creep_stop"
+                events.append(JetEvent(t * 1e3, kind))
             else:
                 mode = WET
                 events.append(JetEvent(t * 1e3, "piston_forward"))
@@ -271,7 +333,8 @@ def simulate(
             peak_I = (tt[i], yy[0, i])
 
     rho, Ao = p.rho_kg_per_m3, p.A_o_m2
-    jet = np.sqrt(2.0 * np.maximum(yy[5], 0.0) / rho)
+    yy[5] = np.maximum(yy[5], 0.0)  # module docstring, layer 2
+    jet = np.sqrt(2.0 * yy[5] / rho)
     t_window = T_sim / 3.0
     y_a = bp_state.get(2.0 * T_sim / 3.0)
     y_b = bp_state[T_sim]

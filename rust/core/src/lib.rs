@@ -12,6 +12,7 @@
 pub mod contact;
 pub mod error;
 pub mod events;
+pub mod expr;
 pub mod models;
 pub mod record;
 pub mod solver;

@@ -1,2 +1,27 @@
 //! Gas injector (paper 001, spec/gas-injector.md).
+//!
+//! - [`params`]: physical (SI) and dimensionless parameter sets, conversions, validation;
+//! - [`effects`]: the optional mechanisms of spec/effects.md (all off by default);
+//! - [`extra`]: the slot for user-defined terms (needle force, coil voltage, flow-area factor);
+//! - [`model`]: the dimensionless hybrid system (eqs. 10, 12, 13, 16, closed-seat hold);
+//! - [`si`]: the same base model in SI, to check the nondimensionalisation;
+//! - [`output`]: trajectories, event log, the recording observer;
+//! - [`chart`]: one injection, injected mass, the chart (opening once, closing phases in
+//!   parallel) and 2-D sweeps.
+pub mod chart;
+pub mod effects;
+pub mod extra;
+pub mod model;
+pub mod output;
 pub mod params;
+pub mod si;
+#[cfg(test)]
+mod tests;
+
+pub use chart::{chart, injected_mass_mg, simulate, sweep, sweep_pressures, Integrator, PulsedInjector, RunConfig, SweepItem};
+pub use effects::{GasEffects, GAS_EFFECTS, RAIL_REGULATOR_TAU_MS};
+pub use extra::{GasExtraTerms, GasInputs};
+pub use model::{GasInjector, GasMode, Magnetization};
+pub use output::{EventRecord, Injection, Sample, Trajectory};
+pub use params::{BranchGroups, CoilBranch, Conditions, DimensionlessParams, Gas, PhysicalParams, ReleaseLaw, Scales};
+pub use si::GasInjectorSi;

@@ -65,6 +65,24 @@ pub struct GasMode {
     pub left_seat: bool,
 }
 
+/// What event slot `k` is in the current mode (cached per mode: the event functions are the
+/// hottest code of a run, they must not rebuild the mode's table on every call).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Slot {
+    /// needle reaches the seat: X falls through 0
+    Seat,
+    /// needle reaches the lift stop: 1 - X falls through 0
+    LiftStop,
+    /// velocity reaches zero in flight: s X' falls through 0
+    VelocityZero(f64),
+    /// any other contact event (release from a stop, slip): computed by `Contact` from forces
+    ContactForces,
+    /// I crosses I_g
+    Branch,
+    /// the lagged force stops rising (after the pulse, on the seat)
+    ForcePeak,
+}
+
 /// Coefficients of the right-hand side, computed once per model (no work per step beyond the
 /// arithmetic of the equations).
 #[derive(Clone, Copy, Debug)]
@@ -81,7 +99,8 @@ struct Coeffs {
     i_g: f64,
     /// F_em(I0) at p_set (the force that lifts the needle off the seat, eq. 17).
     f_release: f64,
-    /// 1 / (1 - s) of `lift_saturated_flow`
+    /// `lift_saturated_flow` is on; 1 / (1 - s)
+    saturating: bool,
     area_gain: f64,
     eddy: bool,
     inv_tau_eddy: f64,
@@ -112,6 +131,13 @@ pub struct GasInjector {
     /// The last scheduled pulse length (theta), kept for reconstructing inputs after a run.
     pulse_length: f64,
     extra: Option<Arc<dyn GasExtraTerms + Send + Sync>>,
+    /// Event slots of the current mode (see [`Slot`]); refreshed after every mode change.
+    slots: [Slot; 6],
+    n_slots: usize,
+    /// `Contact`'s own index of each contact slot.
+    contact_index: [usize; 6],
+    /// The needle left its last stop by an impact rebound (moving away from it, |v| > rest speed).
+    rebounding: bool,
 }
 
 impl std::fmt::Debug for GasInjector {
@@ -129,6 +155,29 @@ impl std::fmt::Debug for GasInjector {
 #[inline]
 fn sq(x: f64) -> f64 {
     x * x
+}
+
+/// Acceleration (force / unit mass) of a body in free mode whose velocity is exactly zero: it has
+/// just been released or reversed at a threshold that the event layer located on its
+/// pre-crossing side, so the force may still be a hair inside the static bound. Karnopp's rule
+/// applies: a force within the static friction bound does not accelerate, a larger one
+/// accelerates against friction in its own direction; and a stop's reaction holds a body at
+/// rest on it. Without this the body would chatter between stick and slip at one instant.
+/// (Shared by the SI model, with its own units.)
+#[inline]
+pub(crate) fn at_rest_acceleration(applied: f64, friction: f64, x: f64, lower: f64, upper: f64) -> f64 {
+    let a = if applied > friction {
+        applied - friction
+    } else if applied < -friction {
+        applied + friction
+    } else {
+        0.0
+    };
+    if (x <= lower && a < 0.0) || (x >= upper && a > 0.0) {
+        0.0
+    } else {
+        a
+    }
 }
 
 impl GasInjector {
@@ -160,6 +209,7 @@ impl GasInjector {
             g5: p.g5,
             i_g: p.i_g,
             f_release,
+            saturating: effects.lift_saturation > 0.0,
             area_gain: 1.0 / (1.0 - effects.lift_saturation),
             eddy: effects.tau_eddy_ms > 0.0,
             inv_tau_eddy: if effects.tau_eddy_ms > 0.0 { 1.0 / (effects.tau_eddy_ms * theta_per_ms) } else { 0.0 },
@@ -193,6 +243,10 @@ impl GasInjector {
             pulse_end: f64::INFINITY,
             pulse_length: f64::INFINITY,
             extra: None,
+            slots: [Slot::Seat; 6],
+            n_slots: 0,
+            contact_index: [0; 6],
+            rebounding: false,
         };
         let y0 = sys.initial_state();
         let f = sys.forces(0.0, &y0);
@@ -200,7 +254,50 @@ impl GasInjector {
         if !matches!(sys.contact.motion, Motion::Resting(Stop::Lower)) {
             sys.left_seat = true;
         }
+        sys.refresh_slots();
         Ok(sys)
+    }
+
+    /// Rebuild the event table of the current mode.
+    ///
+    /// A needle rebounding from an impact moves away from that stop with a speed above the rest
+    /// speed; with friction on it must pass the velocity-zero event (the apex) before it can
+    /// come back, so the stop it just left is not watched until then. Watching it would start
+    /// from a function exactly at zero and cost a long, degenerate root search per bounce.
+    fn refresh_slots(&mut self) {
+        let nc = self.contact.n_events();
+        let mut n = 0;
+        for k in 0..nc {
+            let slot = match self.contact.kind(k) {
+                ContactEvent::Impact(Stop::Lower) => Slot::Seat,
+                ContactEvent::Impact(Stop::Upper) => Slot::LiftStop,
+                ContactEvent::VelocityZero => match self.contact.motion {
+                    Motion::Free(s) => Slot::VelocityZero(s as f64),
+                    _ => Slot::ContactForces,
+                },
+                ContactEvent::Release(_) | ContactEvent::Slip(_) => Slot::ContactForces,
+            };
+            let behind = match (self.contact.motion, slot) {
+                (Motion::Free(1), Slot::Seat) | (Motion::Free(-1), Slot::LiftStop) => {
+                    self.rebounding && self.contact.cfg.friction
+                }
+                _ => false,
+            };
+            if !behind {
+                self.slots[n] = slot;
+                self.contact_index[n] = k;
+                n += 1;
+            }
+        }
+        if self.branch_event_active() {
+            self.slots[n] = Slot::Branch;
+            n += 1;
+        }
+        if self.peak_event_active() {
+            self.slots[n] = Slot::ForcePeak;
+            n += 1;
+        }
+        self.n_slots = n;
     }
 
     /// Add user-defined slot terms (an extra needle force, coil voltage, flow-area factor).
@@ -321,11 +418,15 @@ impl GasInjector {
         sq(b.g1 + b.g2 * i0)
     }
 
-    /// The flow-area factor a(X) = min(1, X / (1 - s)) (eq. 16 with `lift_saturated_flow`),
-    /// clamped at 0 against stage values just below the seat.
+    /// The flow-area factor a(X) = X (eq. 16), or min(1, X / (1 - s)) with `lift_saturated_flow`.
+    /// Not clamped to [0, 1]: a step that overshoots a stop is cut back at the impact, and the
+    /// state there comes from the step's interpolant, which is only accurate if the integrand is
+    /// smooth across the stop (a clamp puts a kink there that costs ~1e-4 mg per impact at
+    /// rtol 1e-8). Every recorded state has X in [0, 1], so recorded flows are >= 0.
     #[inline]
     fn area(&self, t: f64, y: &State<6>, supply_on: bool) -> f64 {
-        let a = (y[idx::LIFT] * self.c.area_gain).clamp(0.0, 1.0);
+        let x = y[idx::LIFT];
+        let a = if self.c.saturating { (x * self.c.area_gain).min(1.0) } else { x };
         match &self.extra {
             Some(extra) => a * extra.flow_area_factor(t, y, &self.inputs(y, supply_on)).max(0.0),
             None => a,
@@ -339,6 +440,7 @@ impl GasInjector {
         if y[idx::VELOCITY] != 0.0 {
             return;
         }
+        self.rebounding = false;
         let f = self.forces(t, y);
         let before = self.contact.motion;
         self.contact.motion = match before {
@@ -354,9 +456,17 @@ impl GasInjector {
     }
 
     /// After the pulse, resting on the seat: can the drive still grow and lift the needle again?
-    /// Only a lagged force still rising towards F_static(I) can.
+    /// Only a lagged force still rising towards F_static(I) can, and only if F_static(I) itself
+    /// (which no longer grows once the supply is off) exceeds the force that lifts the needle,
+    /// F_em(I0) (which no longer falls: the rail pressure only recovers while the seat is shut).
     fn can_stop(&self, y: &State<6>) -> bool {
-        !self.c.eddy || y[idx::LAGGED_FORCE] >= self.f_static(y[idx::CURRENT])
+        if !self.c.eddy {
+            return true;
+        }
+        let target = self.f_static(y[idx::CURRENT]);
+        let f_release =
+            if self.c.rail { self.release_force(y[idx::RAIL_PRESSURE]) } else { self.c.f_release };
+        y[idx::LAGGED_FORCE] >= target || target <= f_release
     }
 
     fn closed_for_good(&self, y: &State<6>) -> bool {
@@ -380,15 +490,45 @@ impl GasInjector {
     pub fn end_pulse(&mut self, t: f64, y: &mut State<6>) -> EventOutcome {
         self.supply_on = false;
         self.pulse_end = f64::INFINITY;
+        self.pulse_length = self.pulse_length.min(t);
         if !self.c.decay {
             y[idx::CURRENT] = 0.0;
             self.branch = Magnetization::Minus;
         }
         self.settle(t, y);
+        self.refresh_slots();
         if self.closed_for_good(y) {
             EventOutcome::stop("pulse_end")
         } else {
             EventOutcome::go("pulse_end")
+        }
+    }
+
+    /// Apply contact event `k` (an impact, rest, release, stick or slip) with the forces of the
+    /// needle at rest (what holds it on a stop or in the guide).
+    fn apply_contact(&mut self, k: usize, t: f64, y: &mut State<6>, ctx: &EventCtx) -> &'static str {
+        let mut at_rest = *y;
+        at_rest[idx::VELOCITY] = 0.0;
+        if let ContactEvent::Impact(stop) = self.contact.kind(k) {
+            at_rest[idx::LIFT] = if stop == Stop::Lower { 0.0 } else { 1.0 };
+        }
+        let f = self.forces(t, &at_rest);
+        let (mut x, mut v) = (y[idx::LIFT], y[idx::VELOCITY]);
+        let raw = self.contact.apply(k, &mut x, &mut v, &f, ctx);
+        y[idx::LIFT] = x;
+        y[idx::VELOCITY] = v;
+        self.rebounding = matches!(raw, "impact_lower" | "impact_upper");
+        match raw {
+            "impact_lower" => "impact_seat",
+            "impact_upper" => "impact_stop",
+            "rest_lower" => "rest_seat",
+            "rest_upper" => "rest_stop",
+            "release_lower" => {
+                self.left_seat = true;
+                "release_seat"
+            }
+            "release_upper" => "release_stop",
+            other => other,
         }
     }
 
@@ -420,9 +560,13 @@ impl System<6> for GasInjector {
         let mut dy = State::<6>::zeros();
         // Needle (eq. 10); resting or stuck: no motion.
         if let Motion::Free(_) = self.contact.motion {
-            let f = Forces { applied: self.applied(t, y), kinetic: c.g4, ..Forces::default() };
+            let applied = self.applied(t, y);
             dy[idx::LIFT] = v;
-            dy[idx::VELOCITY] = self.contact.acceleration(&f);
+            dy[idx::VELOCITY] = if v == 0.0 {
+                at_rest_acceleration(applied, c.g4, y[idx::LIFT], 0.0, 1.0)
+            } else {
+                self.contact.acceleration(&Forces { applied, kinetic: c.g4, ..Forces::default() })
+            };
         }
         // Coil (eq. 13 with `supply_droop`; `current_decay` after the pulse).
         let b = self.branch as usize;
@@ -448,81 +592,58 @@ impl System<6> for GasInjector {
         dy
     }
 
+    #[inline]
     fn n_events(&self) -> usize {
-        self.contact.n_events() + self.branch_event_active() as usize + self.peak_event_active() as usize
+        self.n_slots
     }
 
+    #[inline]
     fn event(&self, k: usize, t: f64, y: &State<6>) -> (f64, Direction) {
-        let nc = self.contact.n_events();
-        if k < nc {
-            let needs_forces = matches!(self.contact.kind(k), ContactEvent::Release(_) | ContactEvent::Slip(_));
-            let f = if needs_forces { self.forces(t, y) } else { Forces::default() };
-            return self.contact.event(k, y[idx::LIFT], y[idx::VELOCITY], &f);
+        match self.slots[k] {
+            Slot::Seat => (y[idx::LIFT], Direction::Falling),
+            Slot::LiftStop => (1.0 - y[idx::LIFT], Direction::Falling),
+            Slot::VelocityZero(s) => (s * y[idx::VELOCITY], Direction::Falling),
+            Slot::ContactForces => {
+                self.contact.event(self.contact_index[k], y[idx::LIFT], y[idx::VELOCITY], &self.forces(t, y))
+            }
+            Slot::Branch => {
+                let g = y[idx::CURRENT] - self.c.i_g;
+                match self.branch {
+                    Magnetization::Minus => (g, Direction::Rising),
+                    Magnetization::Plus => (g, Direction::Falling),
+                }
+            }
+            // The lagged force stops rising: F_static(I) - F falls through 0.
+            Slot::ForcePeak => (self.f_static(y[idx::CURRENT]) - y[idx::LAGGED_FORCE], Direction::Falling),
         }
-        if k == nc && self.branch_event_active() {
-            let g = y[idx::CURRENT] - self.c.i_g;
-            return match self.branch {
-                Magnetization::Minus => (g, Direction::Rising),
-                Magnetization::Plus => (g, Direction::Falling),
-            };
-        }
-        // The lagged force stops rising: F_static(I) - F falls through 0.
-        (self.f_static(y[idx::CURRENT]) - y[idx::LAGGED_FORCE], Direction::Falling)
     }
 
     fn apply_event(&mut self, k: usize, t: f64, y: &mut State<6>, ctx: &EventCtx) -> EventOutcome {
-        let nc = self.contact.n_events();
-        if k < nc {
-            // Forces with the needle at rest: what holds it on a stop or in the guide.
-            let mut at_rest = *y;
-            at_rest[idx::VELOCITY] = 0.0;
-            if let ContactEvent::Impact(stop) = self.contact.kind(k) {
-                at_rest[idx::LIFT] = if stop == Stop::Lower { 0.0 } else { 1.0 };
+        let label = match self.slots[k] {
+            Slot::Branch => {
+                let label = match self.branch {
+                    Magnetization::Minus => {
+                        self.branch = Magnetization::Plus;
+                        "branch_plus"
+                    }
+                    Magnetization::Plus => {
+                        self.branch = Magnetization::Minus;
+                        "branch_minus"
+                    }
+                };
+                self.settle(t, y);
+                label
             }
-            let f = self.forces(t, &at_rest);
-            let (mut x, mut v) = (y[idx::LIFT], y[idx::VELOCITY]);
-            let raw = self.contact.apply(k, &mut x, &mut v, &f, ctx);
-            y[idx::LIFT] = x;
-            y[idx::VELOCITY] = v;
-            let label = match raw {
-                "impact_lower" => "impact_seat",
-                "impact_upper" => "impact_stop",
-                "rest_lower" => "rest_seat",
-                "rest_upper" => "rest_stop",
-                "release_lower" => {
-                    self.left_seat = true;
-                    "release_seat"
-                }
-                "release_upper" => "release_stop",
-                other => other,
-            };
-            if self.closed_for_good(y) {
-                return EventOutcome::stop(label);
-            }
-            return EventOutcome::go(label);
+            Slot::ForcePeak => "force_peak",
+            _ => self.apply_contact(self.contact_index[k], t, y, ctx),
+        };
+        self.refresh_slots();
+        // After the pulse, resting on the seat with nothing left to lift it: the injection is over.
+        if self.closed_for_good(y) {
+            EventOutcome::stop(label)
+        } else {
+            EventOutcome::go(label)
         }
-        if k == nc && self.branch_event_active() {
-            let label = match self.branch {
-                Magnetization::Minus => {
-                    self.branch = Magnetization::Plus;
-                    "branch_plus"
-                }
-                Magnetization::Plus => {
-                    self.branch = Magnetization::Minus;
-                    "branch_minus"
-                }
-            };
-            self.settle(t, y);
-            if self.closed_for_good(y) {
-                return EventOutcome::stop(label);
-            }
-            return EventOutcome::go(label);
-        }
-        // Lagged force at its peak while resting on the seat after the pulse: it only falls now.
-        if self.contact.motion == Motion::Resting(Stop::Lower) && !self.supply_on {
-            return EventOutcome::stop("force_peak");
-        }
-        EventOutcome::go("force_peak")
     }
 
     fn next_time_event(&self, t: f64) -> Option<f64> {

@@ -87,7 +87,9 @@ impl Drive {
         }
         for (i, (&t, &v)) in times_s.iter().zip(volts).enumerate() {
             if !t.is_finite() {
-                return Err(SolveError::InvalidInput(format!("voltage trace time[{i}] = {t} s is not a finite number")));
+                return Err(SolveError::InvalidInput(format!(
+                    "voltage trace time[{i}] = {t} s is not a finite number"
+                )));
             }
             check_volts(&format!("voltage trace volts[{i}]"), v)?;
             if i > 0 && t <= times_s[i - 1] {

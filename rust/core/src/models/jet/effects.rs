@@ -6,7 +6,7 @@
 //! | --- | --- | --- | --- |
 //! | `semi_inductance` | `semi_inductance_K` (ohm s^0.5), 0, [0, 1] | coil voltage u = sum_k R_k (I - i_k), R_k = K a_k, tau_k i_k' = I - i_k | paper sec. V (future work), loudspeaker literature |
 //! | `nonlinear_tip_stiffness` | `tip_cubic_stiffness` (N/m^3), 0, [0, 1e12] | F_tip = K_p d + K_3 d^3 | paper sec. V |
-//! | `bl_variation` | `bl_curvature` (N/A/mm^2), 0, [-0.02, 0.02] | Bl(y1) = Bl0 + b_2 (d1 - 10 mm)^2 | paper sec. II (Bl quadratic in position) |
+//! | `bl_variation` | `bl_curvature` (N/A/mm^2), 0, [-0.02, 0.02] | Bl(y1) = Bl0 + b_2 (d1 - 10 mm)^2, d1 held in [0, 20] mm | paper sec. II (Bl quadratic in position) |
 //! | `orifice_discharge` | `discharge_loss` (-), 0, [0, 0.5] | Q = (1 - l) A_o sqrt(2P/rho) | vena contracta |
 //! | `orifice_distension` | `orifice_compliance` (1/MPa), 0, [0, 0.1] | A_o(P) = A_o (1 + c_o P) | paper sec. V (orifice FE work) |
 //! | `eddy_current_lag` | `tau_eddy_ms` (ms), 0, [0, 10] | tau_e F' = Bl I - F (state `EDDY_FORCE`) | paper sec. II (eddy losses in the core) |
@@ -28,7 +28,7 @@ use super::state::JetVars;
 /// Z_s(s) = K sum_k a_k s tau_k / (1 + s tau_k),   R_k = K a_k,  L_k = R_k tau_k
 /// ```
 ///
-/// with (a_k [s^-0.5], tau_k [s]) fitted by least squares to (j omega)^0.5 (relative complex
+/// with (a_k in s^-0.5, tau_k in s) fitted by least squares to (j omega)^0.5 (relative complex
 /// error) on omega in [200, 2e4] rad/s (32 Hz - 3.2 kHz: the current rise of the first ~5 ms,
 /// where the paper expects the effect). Over that band |Z_s| is within -17 % / +9 % of
 /// K omega^0.5 and its phase within 28-62 deg (ideal 45 deg); below the band it is inductive,
@@ -86,15 +86,21 @@ pub fn semi_inductance_power_energy(p: &JetParams, x: &JetVars) -> (f64, f64) {
 
 /// `bl_variation`: Bl(y1) = Bl0 + b_2 (d1 - 10 mm)^2 with d1 the coil displacement from its start
 /// in mm and b_2 = `bl_curvature` in N/A/mm^2 (spec/effects.md). Null b_2 = 0: Bl = Bl0.
-/// The same Bl(y1) sets the force Bl I and the back-emf Bl y1', so the motor conserves energy.
+/// The quadratic describes the measured stroke, d1 in [0, 20] mm (centred on 10 mm); outside it
+/// Bl is held at its end value, so that a coil driven far out of the gap does not see a force
+/// constant growing without bound (positive feedback). The same Bl(y1) sets the force Bl I and
+/// the back-emf Bl y1', so the motor conserves energy.
 #[inline]
 pub fn force_constant(p: &JetParams, coil_pos_m: f64) -> f64 {
     if p.bl_curvature == 0.0 {
         return p.force_constant_N_A;
     }
-    let dx_mm = coil_pos_m * 1e3 - 10.0;
+    let dx_mm = (coil_pos_m * 1e3).clamp(0.0, BL_STROKE_MM) - 0.5 * BL_STROKE_MM;
     p.force_constant_N_A + p.bl_curvature * dx_mm * dx_mm
 }
+
+/// The stroke over which `bl_variation`'s quadratic holds (mm).
+pub const BL_STROKE_MM: f64 = 20.0;
 
 /// `nonlinear_tip_stiffness`: the tip spring force F_tip = K_p d + K_3 d^3 (N) at compression
 /// d (m); acts in tension too (spec: the piston is coupled to the coil). Null K_3 = 0.
@@ -109,7 +115,7 @@ pub fn tip_energy(p: &JetParams, d: f64) -> f64 {
 }
 
 /// The orifice's flow area (m^2) at pressure `p_pa` >= 0, with `orifice_discharge` and
-/// `orifice_distension`: A = (1 - l) A_o (1 + c_o P[MPa]). Null l = c_o = 0: A = A_o.
+/// `orifice_distension`: A = (1 - l) A_o (1 + c_o P / 1 MPa). Null l = c_o = 0: A = A_o.
 #[inline]
 pub fn flow_area(p: &JetParams, p_pa: f64) -> f64 {
     p.orifice_area_m2() * (1.0 - p.discharge_loss) * (1.0 + p.orifice_compliance * p_pa * 1e-6)
@@ -183,6 +189,8 @@ mod tests {
         let q = JetParams { bl_curvature: 0.01, ..p };
         assert!((force_constant(&q, 0.0) - (8.98 + 1.0)).abs() < 1e-12);
         assert!((force_constant(&q, 0.010) - 8.98).abs() < 1e-12);
+        assert_eq!(force_constant(&q, -0.5), force_constant(&q, 0.0));
+        assert_eq!(force_constant(&q, 0.5), force_constant(&q, 0.020));
         let q = JetParams { discharge_loss: 0.2, orifice_compliance: 0.01, ..p };
         assert!((flow_area(&q, 10e6) / p.orifice_area_m2() - 0.8 * 1.1).abs() < 1e-12);
     }

@@ -165,6 +165,10 @@ jet_params! {
         "Fluid column length L_f at y2 = 0, eq. 7's denominator (spec table: ~0.34 mL).";
     density_kg_m3: "rho", "kg/m^3", 1000.0, "(" 0.0, INF; None,
         "Fluid density rho (water), eqs. 7-8.";
+    laminar_jet_speed_m_s: "v_t", "m/s", 0.0625, "[" 0.0, 10.0; None,
+        "Jet speed below which the orifice flow turns laminar (orifice.rs: eq. 8 regularised \
+         below p_t = rho v_t^2 / 2). Default Re_cr nu / (2 r_o) with Re_cr = 12, nu = 1e-6 m^2/s; \
+         0 = eq. 8 exactly.";
     // --- effects (spec/effects.md, jet table); null value = off ---
     semi_inductance_K: "K_s", "ohm s^0.5", 0.0, "[" 0.0, 1.0; Some("semi_inductance"),
         "Semi-inductance: extra coil impedance K (j omega)^0.5, realised as a fitted two-section \
@@ -172,7 +176,7 @@ jet_params! {
     tip_cubic_stiffness: "K_3", "N/m^3", 0.0, "[" 0.0, 1.0e12; Some("nonlinear_tip_stiffness"),
         "Nonlinear tip: F_tip = K_p d + K_3 d^3. Null 0.";
     bl_curvature: "b_2", "N/A/mm^2", 0.0, "[" -0.02, 0.02; Some("bl_variation"),
-        "Bl(y1) = Bl0 + b_2 (d1 - 10 mm)^2, d1 = coil displacement in mm. Null 0; bounds +-0.02 \
+        "Bl(y1) = Bl0 + b_2 (d1 - 10 mm)^2, d1 = coil displacement in mm, held in [0, 20] mm. Null 0; bounds +-0.02 \
          give +-2 N/A at the stroke ends, the paper's measured +-1.51 N/A spread.";
     discharge_loss: "l", "-", 0.0, "[" 0.0, 0.5; Some("orifice_discharge"),
         "Vena contracta: Q = (1 - l) A_o sqrt(2 P / rho). Null 0.";
@@ -221,6 +225,14 @@ impl JetParams {
             // Every row names a field, so `get` finds it.
             let v = self.get(spec.name).unwrap_or(f64::NAN);
             spec.check(v)?;
+        }
+        let bl_min = self.force_constant_N_A + 100.0 * self.bl_curvature.min(0.0);
+        if bl_min <= 0.0 {
+            return Err(SolveError::InvalidInput(format!(
+                "force_constant_N_A (Bl) = {} with bl_curvature (b_2) = {} N/A/mm^2 gives Bl = {bl_min} N/A at \
+                 the ends of the stroke; allowed: force_constant_N_A + 100 mm^2 * min(bl_curvature, 0) > 0",
+                self.force_constant_N_A, self.bl_curvature
+            )));
         }
         let a_o = self.orifice_area_m2();
         if a_o >= self.piston_area_m2 {
@@ -271,7 +283,7 @@ mod tests {
         assert!((p.orifice_area_m2() - 2.895e-8).abs() < 0.001e-8);
         assert!((p.coil_time_constant_s() - 1e-3).abs() < 1e-15);
         assert!(p.active_effects().is_empty());
-        assert_eq!(PARAM_SPECS.len(), 25);
+        assert_eq!(PARAM_SPECS.len(), 26);
         for s in PARAM_SPECS {
             assert!(s.allows(s.default), "{} default outside its range", s.name);
         }
@@ -301,6 +313,8 @@ mod tests {
         }
         let mut p = JetParams::default();
         assert!(p.set("no_such_parameter", 1.0).is_err());
+        let weak = JetParams { force_constant_N_A: 1.5, bl_curvature: -0.02, ..JetParams::default() };
+        assert!(matches!(weak.validate(), Err(SolveError::InvalidInput(m)) if m.contains("bl_curvature")));
         p.orifice_radius_m = 2e-3; // area larger than the piston's
         let SolveError::InvalidInput(msg) = p.validate().unwrap_err() else { panic!() };
         assert!(msg.contains("A_o < A_p"), "{msg}");

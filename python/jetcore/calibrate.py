@@ -1,0 +1,292 @@
+"""Calibration: fit named model parameters to measurements, with honest uncertainties.
+
+The optimiser is scipy's (``least_squares`` with std-weighted residuals, or Nelder-Mead on the
+paper 001 eq. 22 absolute-error sum); this module only states the problem. A problem is anything
+with a vectorised ``predict``: one call evaluates many parameter vectors, which the models do as
+one parallel Rust sweep, so a finite-difference Jacobian costs one call.
+
+Finite differences on adaptive-step solutions are noisy at the level of the integrator
+tolerance (spec/numerics.md, Calibration): the model adapters run DOPRI5 at a tight tolerance
+during fits, and the relative difference step here (``fd_step``) is chosen well above it.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Optional, Protocol, Sequence
+
+import numpy as np
+from scipy import optimize
+
+from jetcore.metrics import metrics as compute_metrics
+
+
+@dataclass(frozen=True)
+class FreeParameter:
+    """A parameter the fit may move, with its bounds and a typical magnitude (for steps)."""
+
+    name: str
+    lower: float
+    upper: float
+    scale: float = 1.0
+
+    def __post_init__(self):
+        if not (np.isfinite(self.lower) or self.lower == -np.inf) or not (self.lower < self.upper):
+            raise ValueError(f"free parameter {self.name!r}: bounds [{self.lower}, {self.upper}] must be increasing")
+        if not (self.scale > 0 and np.isfinite(self.scale)):
+            raise ValueError(f"free parameter {self.name!r}: scale = {self.scale} must be > 0")
+
+
+class Problem(Protocol):
+    """What calibration needs from a model + data pair."""
+
+    observed: np.ndarray  # (n_obs,)
+    std: Optional[np.ndarray]  # (n_obs,) or None when unknown
+
+    def predict(self, names: Sequence[str], thetas: np.ndarray) -> np.ndarray:
+        """Predictions for each row of ``thetas`` (k, n_free) -> (k, n_obs); rows that fail are NaN."""
+        ...
+
+    def initial(self, names: Sequence[str]) -> np.ndarray:
+        """Current values of the named parameters."""
+        ...
+
+
+@dataclass
+class FitResult:
+    """Fitted values, their standard errors and correlations, identifiability, and metrics."""
+
+    names: list[str]
+    values: np.ndarray
+    stderr: np.ndarray
+    correlation: np.ndarray
+    cost: float
+    chi2: Optional[float]
+    n_obs: int
+    predicted: np.ndarray
+    initial_values: np.ndarray
+    initial_predicted: np.ndarray
+    unidentifiable: list[str]
+    singular_values: np.ndarray
+    n_model_calls: int
+    seconds: float
+    method: str
+    success: bool
+    message: str
+    interrupted: bool = False
+    starts: list[dict] = field(default_factory=list)
+
+    @property
+    def params(self) -> dict:
+        return {n: float(v) for n, v in zip(self.names, self.values)}
+
+    @property
+    def stderrs(self) -> dict:
+        return {n: float(s) for n, s in zip(self.names, self.stderr)}
+
+    def metrics_before(self, observed, std=None) -> dict:
+        return compute_metrics(observed, self.initial_predicted, std, n_params=0)
+
+    def metrics_after(self, observed, std=None) -> dict:
+        return compute_metrics(observed, self.predicted, std, n_params=len(self.names))
+
+
+class _Evaluator:
+    """Counts model calls, keeps the best point seen (for a clean interrupt) and reports progress."""
+
+    def __init__(self, problem: Problem, names: list[str], weights: np.ndarray, progress: Optional[Callable]):
+        self.problem, self.names, self.w = problem, names, weights
+        self.calls, self.best_cost, self.best_x = 0, np.inf, None
+        self.progress = progress
+        self._cache_x, self._cache_r = None, None
+
+    def predict(self, thetas: np.ndarray) -> np.ndarray:
+        self.calls += 1
+        return np.asarray(self.problem.predict(self.names, np.atleast_2d(thetas)), dtype=float)
+
+    def residuals(self, x: np.ndarray) -> np.ndarray:
+        if self._cache_x is not None and np.array_equal(x, self._cache_x):
+            return self._cache_r
+        pred = self.predict(x)[0]
+        r = (pred - self.problem.observed) * self.w
+        if not np.all(np.isfinite(r)):
+            # A failed simulation: a large, finite residual keeps the optimiser away from here.
+            r = np.where(np.isfinite(r), r, 1e6)
+        self._note(x, r)
+        return r
+
+    def _note(self, x: np.ndarray, r: np.ndarray) -> None:
+        self._cache_x, self._cache_r = np.array(x, copy=True), r
+        cost = 0.5 * float(r @ r)
+        if cost < self.best_cost:
+            self.best_cost, self.best_x = cost, np.array(x, copy=True)
+        if self.progress:
+            self.progress(self.calls, cost)
+
+
+def _weights(problem: Problem) -> np.ndarray:
+    if problem.std is None:
+        return np.ones_like(problem.observed, dtype=float)
+    std = np.asarray(problem.std, dtype=float)
+    if np.any(~np.isfinite(std)) or np.any(std <= 0):
+        raise ValueError("std must be finite and > 0 for every observation to weight the fit")
+    return 1.0 / std
+
+
+def fd_jacobian(ev: _Evaluator, x: np.ndarray, free: Sequence[FreeParameter], fd_step: float) -> np.ndarray:
+    """Forward-difference Jacobian of the weighted residuals, all columns in one model call.
+    Steps go inwards at an upper bound."""
+    n = len(x)
+    steps = np.array([fd_step * max(abs(xi), p.scale) for xi, p in zip(x, free)])
+    for j, p in enumerate(free):
+        if x[j] + steps[j] > p.upper:
+            steps[j] = -steps[j]
+    thetas = np.repeat(x[None, :], n + 1, axis=0)
+    thetas[1:][np.arange(n), np.arange(n)] += steps
+    pred = ev.predict(thetas)
+    r = (pred - ev.problem.observed[None, :]) * ev.w[None, :]
+    if not np.all(np.isfinite(r[0])):
+        raise RuntimeError("the model failed at the current parameters")
+    ev._note(x, r[0])
+    bad = ~np.all(np.isfinite(r[1:]), axis=1)
+    jac = (r[1:] - r[0][None, :]) / steps[:, None]
+    jac[bad] = 0.0
+    return jac.T
+
+
+def uncertainty(jac: np.ndarray, residuals: np.ndarray, names: Sequence[str], std_known: bool,
+                n_obs: int, rel_tol: float = 1e-8):
+    """Covariance from the Jacobian of the weighted residuals: (J^T J)^-1, scaled by the residual
+    variance when std is unknown. Flags parameters along near-singular directions."""
+    p = jac.shape[1]
+    u, s, vt = np.linalg.svd(jac, full_matrices=False)
+    smax = s[0] if s.size else 0.0
+    keep = s > rel_tol ** 0.5 * smax if smax > 0 else np.zeros_like(s, dtype=bool)
+    inv_s2 = np.where(keep, 1.0 / np.where(keep, s, 1.0) ** 2, 0.0)
+    cov = (vt.T * inv_s2) @ vt
+    if not std_known:
+        dof = max(n_obs - p, 1)
+        cov = cov * float(residuals @ residuals) / dof
+    # Parameters that load on the dropped (near-singular) directions cannot be identified.
+    flagged = set()
+    for k in np.where(~keep)[0]:
+        for j in np.where(np.abs(vt[k]) > 0.3)[0]:
+            flagged.add(names[j])
+    stderr = np.sqrt(np.clip(np.diag(cov), 0, None))
+    for j in range(p):
+        if names[j] in flagged:
+            stderr[j] = np.inf
+    with np.errstate(invalid="ignore", divide="ignore"):
+        d = np.sqrt(np.diag(cov))
+        corr = cov / np.outer(d, d)
+    corr[~np.isfinite(corr)] = np.nan
+    np.fill_diagonal(corr, 1.0)
+    return stderr, corr, sorted(flagged, key=list(names).index), s
+
+
+def fit(
+    problem: Problem,
+    free: Sequence[FreeParameter],
+    *,
+    method: str = "least_squares",
+    starts: int = 1,
+    seed: int = 0,
+    fd_step: float = 1e-5,
+    max_calls: int = 400,
+    progress: Optional[Callable[[int, float], None]] = None,
+) -> FitResult:
+    """Fit the ``free`` parameters of ``problem``.
+
+    ``method``: ``"least_squares"`` (scipy trust-region reflective on std-weighted residuals,
+    Jacobian by forward differences in one parallel model call) or ``"nelder-mead"`` (the
+    paper's eq. 22: sum of absolute errors). ``starts`` > 1 adds random starts inside the bounds
+    (seeded); the best is returned and all are listed in ``starts``. Ctrl-C returns the best point
+    so far with ``interrupted=True``.
+    """
+    free = list(free)
+    if not free:
+        raise ValueError("name at least one free parameter")
+    names = [p.name for p in free]
+    if len(set(names)) != len(names):
+        raise ValueError(f"free parameters repeat a name: {names}")
+    if method not in ("least_squares", "nelder-mead"):
+        raise ValueError(f"unknown fit method {method!r}; allowed: 'least_squares', 'nelder-mead'")
+    if not isinstance(starts, int) or starts < 1:
+        raise ValueError(f"starts = {starts!r} must be an integer >= 1")
+    lo = np.array([p.lower for p in free], dtype=float)
+    hi = np.array([p.upper for p in free], dtype=float)
+    x0 = np.asarray(problem.initial(names), dtype=float)
+    if np.any(x0 < lo) or np.any(x0 > hi):
+        bad = [f"{n} = {v:g} not in [{a:g}, {b:g}]" for n, v, a, b in zip(names, x0, lo, hi) if not a <= v <= b]
+        raise ValueError("initial values outside their bounds: " + "; ".join(bad))
+    w = _weights(problem)
+    ev = _Evaluator(problem, names, w, progress)
+    t_start = time.perf_counter()
+    initial_pred = ev.predict(x0)[0]
+    rng = np.random.default_rng(seed)
+    start_points = [x0] + [lo + (hi - lo) * rng.random(len(free)) if np.all(np.isfinite(hi - lo)) else x0
+                           for _ in range(starts - 1)]
+    runs, interrupted = [], False
+    try:
+        for xs in start_points:
+            runs.append(_one_start(ev, free, xs, lo, hi, method, fd_step, max_calls))
+    except KeyboardInterrupt:
+        interrupted = True
+    if interrupted and ev.best_x is None:
+        raise KeyboardInterrupt
+    if runs and not interrupted:
+        best = min(runs, key=lambda r: r["cost"])
+        x_best, success, message = best["x"], best["success"], best["message"]
+    else:
+        x_best, success, message = ev.best_x, False, "interrupted: best point so far"
+    jac = fd_jacobian(ev, x_best, free, fd_step)
+    r = ev.residuals(x_best)
+    pred = r / w + problem.observed
+    stderr, corr, flagged, sv = uncertainty(jac, r, names, problem.std is not None, len(r))
+    return FitResult(
+        names=names, values=x_best, stderr=stderr, correlation=corr, cost=0.5 * float(r @ r),
+        chi2=float(r @ r) if problem.std is not None else None, n_obs=len(r), predicted=pred,
+        initial_values=x0, initial_predicted=initial_pred, unidentifiable=flagged, singular_values=sv,
+        n_model_calls=ev.calls, seconds=time.perf_counter() - t_start, method=method, success=success,
+        message=message, interrupted=interrupted,
+        starts=[{"x0": s.tolist(), "cost": r_["cost"], "x": r_["x"].tolist()} for s, r_ in zip(start_points, runs)],
+    )
+
+
+def _one_start(ev, free, x0, lo, hi, method, fd_step, max_calls) -> dict:
+    if method == "least_squares":
+        jac_cache = {}
+
+        def jac(x):
+            key = x.tobytes()
+            if key not in jac_cache:
+                jac_cache.clear()
+                jac_cache[key] = fd_jacobian(ev, x, free, fd_step)
+            return jac_cache[key]
+
+        scale = np.array([p.scale for p in free])
+        res = optimize.least_squares(ev.residuals, x0, jac=jac, bounds=(lo, hi), x_scale=scale,
+                                     method="trf", max_nfev=max_calls, xtol=1e-10, ftol=1e-10, gtol=1e-10)
+        return {"x": res.x, "cost": float(res.cost), "success": bool(res.success), "message": res.message}
+
+    def abs_error(x):
+        r = ev.residuals(np.clip(x, lo, hi))
+        return float(np.sum(np.abs(r)))
+
+    res = optimize.minimize(abs_error, x0, method="Nelder-Mead", bounds=list(zip(lo, hi)),
+                            options={"maxfev": max_calls, "xatol": 1e-8, "fatol": 1e-10})
+    r = ev.residuals(np.clip(res.x, lo, hi))
+    return {"x": np.clip(res.x, lo, hi), "cost": 0.5 * float(r @ r), "success": bool(res.success), "message": str(res.message)}
+
+
+def print_progress(every: int = 1):
+    """A progress callback that writes 'call N  cost C' lines to stderr."""
+
+    def cb(calls: int, cost: float) -> None:
+        if calls % every == 0:
+            sys.stderr.write(f"  fit: model call {calls:4d}  cost {cost:.6g}\n")
+            sys.stderr.flush()
+
+    return cb

@@ -1,0 +1,429 @@
+//! Runs of the gas injector: one injection (trajectory + event log), the injected mass of one
+//! pulse, the injected-mass chart over pulse lengths, and 2-D sweeps.
+//!
+//! The chart integrates the opening phase ONCE, to the longest pulse end, with every pulse end as
+//! a time event where the system (mode and state) is cloned; each closing phase then starts from
+//! its clone. Closing phases run in parallel with rayon; each is an independent deterministic
+//! computation, so the parallel chart equals the serial one bit for bit.
+//!
+//! Written once for any [`PulsedInjector`], so the dimensionless model and the SI model
+//! ([`super::si`]) share the procedure and must give the same chart.
+
+use super::effects::GasEffects;
+use super::model::GasInjector;
+use super::output::{EventRecord, Injection, Sample, Trajectory};
+use crate::record::Recorder;
+use super::params::DimensionlessParams;
+use crate::error::{check_range, SolveError};
+use crate::solver::{integrate, Method, Options};
+use crate::system::{EventCtx, EventOutcome, NoObserver, Observer, State, System};
+use rayon::prelude::*;
+
+/// A pulse-driven injector the chart procedure can run.
+pub trait PulsedInjector<const N: usize>: System<N> + Clone + Send + Sync {
+    /// Model time units per millisecond.
+    fn time_per_ms(&self) -> f64;
+    /// The state before the pulse (needle on the seat, no current).
+    fn initial_state(&self) -> State<N>;
+    /// Schedule the pulse end at model time `t` (`f64::INFINITY`: supply on for good).
+    fn set_pulse_end(&mut self, t: f64);
+    /// Apply the pulse-end reset at `t` now (stops when the needle rests closed).
+    /// (`System::apply_time_event` must be a no-op labelled "time" when no time event is due.)
+    fn end_pulse(&mut self, t: f64, y: &mut State<N>) -> EventOutcome;
+    /// The injected mass so far [kg].
+    fn mass_kg(&self, y: &State<N>) -> f64;
+    /// One point in SI.
+    fn sample(&self, t: f64, y: &State<N>) -> Sample;
+    /// Has the needle left the seat?
+    fn opened(&self) -> bool;
+    /// p / p_amb of the run and the gas's critical ratio (for the `choked` flag).
+    fn choked(&self) -> bool;
+}
+
+impl PulsedInjector<6> for GasInjector {
+    fn time_per_ms(&self) -> f64 {
+        self.theta_per_ms()
+    }
+    fn initial_state(&self) -> State<6> {
+        GasInjector::initial_state(self)
+    }
+    fn set_pulse_end(&mut self, t: f64) {
+        GasInjector::set_pulse_end(self, t)
+    }
+    fn end_pulse(&mut self, t: f64, y: &mut State<6>) -> EventOutcome {
+        GasInjector::end_pulse(self, t, y)
+    }
+    fn mass_kg(&self, y: &State<6>) -> f64 {
+        GasInjector::mass_kg(self, y)
+    }
+    fn sample(&self, t: f64, y: &State<6>) -> Sample {
+        GasInjector::sample(self, t, y)
+    }
+    fn opened(&self) -> bool {
+        self.mode().left_seat
+    }
+    fn choked(&self) -> bool {
+        let c = &self.params().conditions;
+        self.pressure() / c.ambient_pressure >= c.gas.critical_pressure_ratio()
+    }
+}
+
+/// Which integrator, with fixed steps in milliseconds (converted to model time per model).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Integrator {
+    /// Dormand-Prince 5(4); tolerances apply to the model's own (O(1)-scaled) state.
+    Dopri5 { rtol: f64, atol: f64 },
+    /// Explicit Euler (the paper's ode1) with a fixed step [ms] (paper: 1/3200 ms).
+    Euler { dt_ms: f64 },
+    /// Classical RK4 with a fixed step [ms].
+    Rk4 { dt_ms: f64 },
+}
+
+impl Integrator {
+    /// The paper's integrator: Euler at 1/3200 ms.
+    pub const PAPER_EULER: Integrator = Integrator::Euler { dt_ms: 1.0 / 3200.0 };
+
+    pub fn validate(&self) -> Result<(), SolveError> {
+        match *self {
+            Integrator::Dopri5 { rtol, atol } => {
+                check_range("rtol", rtol, 1e-14, 0.1)?;
+                check_range("atol", atol, 1e-300, 1.0)?;
+            }
+            Integrator::Euler { dt_ms } | Integrator::Rk4 { dt_ms } => {
+                check_range("dt_ms", dt_ms, 1e-9, 1.0)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The solver's method in model time units.
+    pub fn method(&self, time_per_ms: f64) -> Method {
+        match *self {
+            Integrator::Dopri5 { rtol, atol } => Method::Dopri5 { rtol, atol },
+            Integrator::Euler { dt_ms } => Method::Euler { dt: dt_ms * time_per_ms },
+            Integrator::Rk4 { dt_ms } => Method::Rk4 { dt: dt_ms * time_per_ms },
+        }
+    }
+}
+
+/// How to run: integrator, solver options, and how long the closing phase may last.
+#[derive(Clone, Copy, Debug)]
+pub struct RunConfig {
+    pub integrator: Integrator,
+    pub options: Options,
+    /// The needle must rest closed within this time after the pulse end [ms], else the run is
+    /// an error (it would otherwise never end, e.g. xi = 1 without damping and friction).
+    pub closing_horizon_ms: f64,
+}
+
+impl Default for RunConfig {
+    /// DOPRI5 with rtol = atol = 1e-8 (the state is O(1) by construction), 100 ms horizon.
+    fn default() -> Self {
+        RunConfig {
+            integrator: Integrator::Dopri5 { rtol: 1e-8, atol: 1e-8 },
+            options: Options::default(),
+            closing_horizon_ms: 100.0,
+        }
+    }
+}
+
+impl RunConfig {
+    /// Default options for `integrator`. Euler's interpolant is linear, and every event function
+    /// of this model is monotone along a straight line in state space (X, 1 - X, s X', I - I_g, the
+    /// release margins as monotone functions of I), so sampling interior points of an Euler step
+    /// cannot find a crossing its end does not: `event_samples = 0` there (a 5x saving).
+    pub fn with_integrator(integrator: Integrator) -> Self {
+        let mut options = Options::default();
+        if let Integrator::Euler { .. } = integrator {
+            options.event_samples = 0;
+        }
+        RunConfig { integrator, options, ..RunConfig::default() }
+    }
+
+    pub fn validate(&self) -> Result<(), SolveError> {
+        self.integrator.validate()?;
+        check_range("closing_horizon_ms", self.closing_horizon_ms, 1e-3, 1e6)?;
+        Ok(())
+    }
+}
+
+fn check_pulse_ms(name: &str, t: f64) -> Result<f64, SolveError> {
+    if t.is_finite() && (0.0..=1e4).contains(&t) {
+        Ok(t)
+    } else {
+        Err(SolveError::InvalidInput(format!("{name} = {t} ms is outside the allowed range [0, 10000] ms")))
+    }
+}
+
+fn horizon_error(horizon_ms: f64) -> SolveError {
+    SolveError::InvalidInput(format!(
+        "the needle did not come to rest on the seat within closing_horizon_ms = {horizon_ms} ms after the pulse end; raise closing_horizon_ms (the closing bounces may not end, e.g. xi near 1 without damping or friction)"
+    ))
+}
+
+/// Run the closing phase from a system whose pulse ends now at `t`: apply the reset, integrate
+/// until the needle rests closed. Returns the final time and state.
+fn close<const N: usize, S: PulsedInjector<N>, O: Observer<N>>(
+    sys: &mut S,
+    t: f64,
+    mut y: State<N>,
+    cfg: &RunConfig,
+    method: Method,
+    obs: &mut O,
+) -> Result<(f64, State<N>, crate::Stats), SolveError> {
+    let before = y;
+    let out = sys.end_pulse(t, &mut y);
+    obs.event(t, out.label, &before, &y);
+    if out.stop {
+        return Ok((t, y, crate::Stats::default()));
+    }
+    let t_end = t + cfg.closing_horizon_ms * sys.time_per_ms();
+    let sol = integrate(sys, t, y, t_end, method, &cfg.options, obs)?;
+    if !sol.stopped_by_event {
+        return Err(horizon_error(cfg.closing_horizon_ms));
+    }
+    Ok((sol.t, sol.y, sol.stats))
+}
+
+/// One injection of `injection_time_ms` with a recorded trajectory, optional dense samples at
+/// `sample_times_ms` (any order; returned sorted), and the event log.
+pub fn simulate<const N: usize, S: PulsedInjector<N>>(
+    model: &S,
+    injection_time_ms: f64,
+    sample_times_ms: &[f64],
+    cfg: &RunConfig,
+) -> Result<Injection, SolveError> {
+    cfg.validate()?;
+    check_pulse_ms("injection_time_ms", injection_time_ms)?;
+    for (k, &t) in sample_times_ms.iter().enumerate() {
+        if !t.is_finite() || t < 0.0 {
+            return Err(SolveError::InvalidInput(format!(
+                "sample_times_ms[{k}] = {t} is outside the allowed range [0, inf) ms"
+            )));
+        }
+    }
+    let tpm = model.time_per_ms();
+    let method = cfg.integrator.method(tpm);
+    let mut times: Vec<f64> = sample_times_ms.iter().map(|t| t * tpm).collect();
+    times.sort_by(f64::total_cmp);
+    let mut rec = Recorder::<N>::new(true, times.clone());
+    let mut sys = model.clone();
+    let t_pulse = injection_time_ms * tpm;
+    let y0 = sys.initial_state();
+    rec.start(0.0, &y0);
+    let (t_end, y_end, stats) = if t_pulse > 0.0 {
+        sys.set_pulse_end(t_pulse);
+        let horizon = t_pulse + cfg.closing_horizon_ms * tpm;
+        let sol = integrate(&mut sys, 0.0, y0, horizon, method, &cfg.options, &mut rec)?;
+        if !sol.stopped_by_event {
+            return Err(horizon_error(cfg.closing_horizon_ms));
+        }
+        (sol.t, sol.y, sol.stats)
+    } else {
+        close(&mut sys, 0.0, y0, cfg, method, &mut rec)?
+    };
+    rec.finish(&y_end);
+    let mut trajectory = Trajectory::default();
+    for (t, y) in rec.t.iter().zip(&rec.y) {
+        trajectory.push(&sys.sample(*t, y));
+    }
+    let mut samples = Trajectory::default();
+    for (t, y) in times.iter().zip(&rec.samples) {
+        samples.push(&sys.sample(*t, y));
+    }
+    let events = rec
+        .events
+        .iter()
+        .map(|e| {
+            let (sb, sa) = (sys.sample(e.t, &e.before), sys.sample(e.t, &e.after));
+            EventRecord {
+                t_s: sb.t_s,
+                label: e.label,
+                lift_before: sb.lift,
+                lift_after: sa.lift,
+                velocity_before_m_s: sb.velocity_m_s,
+                velocity_after_m_s: sa.velocity_m_s,
+            }
+        })
+        .collect();
+    Ok(Injection {
+        trajectory,
+        samples,
+        events,
+        mass_mg: sys.mass_kg(&y_end) * 1e6,
+        end_s: sys.sample(t_end, &y_end).t_s,
+        opened: sys.opened(),
+        choked: sys.choked(),
+        stats,
+    })
+}
+
+/// The injected mass of one pulse [mg] (no recording).
+pub fn injected_mass_mg<const N: usize, S: PulsedInjector<N>>(
+    model: &S,
+    injection_time_ms: f64,
+    cfg: &RunConfig,
+) -> Result<f64, SolveError> {
+    cfg.validate()?;
+    check_pulse_ms("injection_time_ms", injection_time_ms)?;
+    let tpm = model.time_per_ms();
+    let method = cfg.integrator.method(tpm);
+    let mut sys = model.clone();
+    let y0 = sys.initial_state();
+    let t_pulse = injection_time_ms * tpm;
+    if t_pulse == 0.0 {
+        let (_, y, _) = close(&mut sys, 0.0, y0, cfg, method, &mut NoObserver)?;
+        return Ok(sys.mass_kg(&y) * 1e6);
+    }
+    sys.set_pulse_end(t_pulse);
+    let sol = integrate(&mut sys, 0.0, y0, t_pulse + cfg.closing_horizon_ms * tpm, method, &cfg.options, &mut NoObserver)?;
+    if !sol.stopped_by_event {
+        return Err(horizon_error(cfg.closing_horizon_ms));
+    }
+    Ok(sys.mass_kg(&sol.y) * 1e6)
+}
+
+/// The opening phase with checkpoints: delegates to the model and clones it (mode + state) at
+/// every checkpoint time.
+struct Checkpointed<'a, const N: usize, S: PulsedInjector<N>> {
+    inner: &'a mut S,
+    times: &'a [f64],
+    next: usize,
+    snaps: Vec<(f64, State<N>, S)>,
+}
+
+impl<'a, const N: usize, S: PulsedInjector<N>> System<N> for Checkpointed<'a, N, S> {
+    #[inline]
+    fn rhs(&self, t: f64, y: &State<N>) -> State<N> {
+        self.inner.rhs(t, y)
+    }
+    #[inline]
+    fn n_events(&self) -> usize {
+        self.inner.n_events()
+    }
+    #[inline]
+    fn event(&self, k: usize, t: f64, y: &State<N>) -> (f64, crate::system::Direction) {
+        self.inner.event(k, t, y)
+    }
+    fn apply_event(&mut self, k: usize, t: f64, y: &mut State<N>, ctx: &EventCtx) -> EventOutcome {
+        self.inner.apply_event(k, t, y, ctx)
+    }
+    fn next_time_event(&self, t: f64) -> Option<f64> {
+        let own = self.times[self.next..].iter().copied().find(|&c| c > t);
+        match (own, self.inner.next_time_event(t)) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+    fn apply_time_event(&mut self, t: f64, y: &mut State<N>, ctx: &EventCtx) -> EventOutcome {
+        while self.next < self.times.len() && self.times[self.next] <= t {
+            self.snaps.push((t, *y, self.inner.clone()));
+            self.next += 1;
+        }
+        // The model's own time event (none in the opening phase) is a no-op unless it is due.
+        let out = self.inner.apply_time_event(t, y, ctx);
+        if out.label == "time" {
+            EventOutcome { label: "checkpoint", stop: out.stop }
+        } else {
+            out
+        }
+    }
+}
+
+/// The injected-mass chart [mg] for `pulse_ms` (any order, duplicates allowed; results in the
+/// given order). `parallel`: closing phases with rayon (bit-identical to serial).
+pub fn chart<const N: usize, S: PulsedInjector<N>>(
+    model: &S,
+    pulse_ms: &[f64],
+    cfg: &RunConfig,
+    parallel: bool,
+) -> Result<Vec<f64>, SolveError> {
+    cfg.validate()?;
+    if pulse_ms.is_empty() {
+        return Err(SolveError::InvalidInput("injection_time_ms is empty; give at least one pulse length".into()));
+    }
+    for (k, &t) in pulse_ms.iter().enumerate() {
+        check_pulse_ms(&format!("injection_time_ms[{k}]"), t)?;
+    }
+    let tpm = model.time_per_ms();
+    let method = cfg.integrator.method(tpm);
+    // Sorted unique checkpoint times (model units).
+    let mut times: Vec<f64> = pulse_ms.iter().map(|t| t * tpm).collect();
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+
+    let mut opening = model.clone();
+    opening.set_pulse_end(f64::INFINITY);
+    let y0 = opening.initial_state();
+    let mut snaps: Vec<(f64, State<N>, S)> = Vec::with_capacity(times.len());
+    let first_positive = times.iter().position(|&t| t > 0.0).unwrap_or(times.len());
+    for _ in 0..first_positive {
+        snaps.push((0.0, y0, opening.clone()));
+    }
+    if first_positive < times.len() {
+        let t_last = times[times.len() - 1];
+        let mut cp = Checkpointed { inner: &mut opening, times: &times[first_positive..], next: 0, snaps: Vec::new() };
+        let sol = integrate(&mut cp, 0.0, y0, t_last, method, &cfg.options, &mut NoObserver)?;
+        let mut taken = std::mem::take(&mut cp.snaps);
+        let missing = cp.times.len() - cp.next;
+        drop(cp);
+        // The last checkpoint(s) may coincide with the end of the integration.
+        for _ in 0..missing {
+            taken.push((sol.t, sol.y, opening.clone()));
+        }
+        snaps.extend(taken);
+    }
+
+    let close_one = |snap: &(f64, State<N>, S)| -> Result<f64, SolveError> {
+        let (t, y, ref sys) = *snap;
+        let mut sys = sys.clone();
+        let (_, y_end, _) = close(&mut sys, t, y, cfg, method, &mut NoObserver)?;
+        Ok(sys.mass_kg(&y_end) * 1e6)
+    };
+    let masses: Vec<Result<f64, SolveError>> =
+        if parallel { snaps.par_iter().map(close_one).collect() } else { snaps.iter().map(close_one).collect() };
+    let masses: Vec<f64> = masses.into_iter().collect::<Result<_, _>>()?;
+    // Back to the caller's order.
+    let out = pulse_ms
+        .iter()
+        .map(|t| {
+            let tm = t * tpm;
+            let k = times.partition_point(|&c| c < tm);
+            masses[k.min(masses.len() - 1)]
+        })
+        .collect();
+    Ok(out)
+}
+
+/// One item of a 2-D sweep: a parameter set with its effects at one rail pressure [Pa].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SweepItem {
+    pub params: DimensionlessParams,
+    pub effects: GasEffects,
+    pub pressure: f64,
+}
+
+/// 2-D sweep: items x pulse lengths, parallel across items (and within each chart), one
+/// `Result` per item (no panic crosses rayon; a bad item does not spoil the others).
+pub fn sweep(items: &[SweepItem], pulse_ms: &[f64], cfg: &RunConfig) -> Vec<Result<Vec<f64>, SolveError>> {
+    items
+        .par_iter()
+        .map(|it| {
+            let model = GasInjector::new(&it.params, &it.effects, it.pressure)?;
+            chart(&model, pulse_ms, cfg, true)
+        })
+        .collect()
+}
+
+/// 2-D sweep over rail pressures [Pa] for one parameter set.
+pub fn sweep_pressures(
+    params: &DimensionlessParams,
+    effects: &GasEffects,
+    pressures: &[f64],
+    pulse_ms: &[f64],
+    cfg: &RunConfig,
+) -> Vec<Result<Vec<f64>, SolveError>> {
+    let items: Vec<SweepItem> =
+        pressures.iter().map(|&pressure| SweepItem { params: *params, effects: *effects, pressure }).collect();
+    sweep(&items, pulse_ms, cfg)
+}
