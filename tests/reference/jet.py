@@ -14,21 +14,23 @@ Positions are displacements from the start. With y1(0) = y2(0) - L_p (spring rel
 tip compression of eqs. 1-2, y1 + L_p - y2, equals (coil displacement - tip displacement), so
 L_p drops out.
 
-Pressure P >= 0 (spec: orifice flow only while P > 0, no negative pressure) is handled in two
-layers:
+Pressure P >= 0 (spec: eq. 7 "solved with the orifice flow only while P > 0"; after the pulse
+"P = 0, no flow, no negative pressure") is the projection of eq. 7 onto P >= 0:
 
-1. An event clamps P at 0 *exactly* where it matters: while the fluid is pressurised ("wet"
-   mode) eq. 7 runs with the orifice flow; when P falls to 0 (the piston retracts after the
-   pulse) the run switches to a "slack" mode with P = 0 exactly, no flow, no suction, and
-   returns to "wet" when the piston moves forward again (v2 crosses 0 upwards).
-2. max(0, P) inside the wet right-hand side and in the reported pressure / jet speed. Reason:
-   near P = 0 with the piston creeping (v2 ~ 1e-5 m/s, the quasi-static pressure of eq. 7 is
-   rho/2 (A_p v2 / A_o)^2 ~ mPa) the orifice term sqrt(P) is infinitely stiff, and an explicit
-   Runge-Kutta step overshoots the state below 0 by up to ~1 Pa (tightening atol on P to 1e-6 Pa
-   cuts this to 1e-3 Pa at 60x the cost). The fluid cannot carry tension, so such a state acts
-   and is reported as P = 0. It only happens at the start (t < 0.05 ms) and in the slow
-   settling after the pulse. With the defaults the steady and peak jet speeds, peak pressure and
-   volume do not change in their 7th digit.
+    dP/dt = eq. 7                                 while P > 0
+    dP/dt = max(0, B_af v2 / (L_f - y2))          at P <= 0 (no flow, no tension)
+
+so at P = 0 the pressure stays *exactly* 0 while the piston retracts and rises as soon as it
+advances again (eq. 7 at P = 0+). The downward crossing of P = 0 (the jet stops when the piston
+retracts after the pulse, |dP/dt| ~ 1e10 Pa/s) is a terminal event: the state is stopped there
+and P set to 0 exactly, so no step overshoots into P < 0. The event function is
+P + k max(v2, 0) (k = 1e9 Pa s/m, a numerical weight, not physics): it equals P whenever the
+piston retracts, and stays positive while the piston creeps forward at P ~ mPa (start of the
+pulse, slow settling afterwards), where the orifice term sqrt(P) of eq. 7 is infinitely stiff
+and explicit steps overshoot P below 0 by up to ~1 Pa. Such a sub-Pa state acts as P = 0
+(max(0, P) in the right-hand side) and is reported as 0 (reported pressure and jet speed use
+max(0, P)); with the defaults the steady and peak jet speeds, peak pressure and volume do not
+change in their 7th significant digit when atol(P) is tightened from 1e-2 to 1e-6 Pa.
 
 Public API: :class:`JetParams`, :func:`simulate`, :func:`steady_state`, :func:`friction_force`.
 """
@@ -46,7 +48,8 @@ from scipy.optimize import brentq
 __all__ = ["JetParams", "JetEvent", "JetResult", "simulate", "steady_state", "friction_force",
            "DEFAULT"]
 
-WET, SLACK = "wet", "slack"
+# Weight of the forward piston speed in the P = 0 event function (module docstring) [Pa s/m].
+_CREEP_WEIGHT_PA_S_PER_M = 1e9
 
 
 @dataclass(frozen=True)
@@ -122,62 +125,57 @@ class JetResult:
     params: JetParams = field(repr=False)
 
 
-def _rhs_factory(p: JetParams, volt: float, mode: str):
+def _rhs_factory(p: JetParams, volt: float):
     Bl, R, L = p.Bl_N_per_A, p.R_ohm, p.L_H
     mc, mp, Kp = p.m_c_kg, p.m_p_kg, p.K_p_N_per_m
     DC, DP, Ap = p.D_C_Ns_per_m, p.D_P_Ns_per_m, p.A_p_m2
     Baf, Lf, rho = p.B_af_Pa, p.L_f_m, p.rho_kg_per_m3
     Ao = p.A_o_m2
     ratio = Ao / Ap
-    wet = mode == WET
 
     def rhs(_t, y):
         I, y1, v1, y2, v2, P_state, _vol = y
-        P = P_state if P_state > 0.0 else 0.0  # module docstring, layer 2: no tension
         dI = (volt - R * I - Bl * v1) / L  # coil circuit, L dI/dt = V - R I - Bl dy1/dt
         spring = Kp * (y2 - y1)  # K_p (y2 - y1 - L_p) in displacement coordinates
         dv1 = (Bl * I - DC * v1 + spring) / mc  # eq. 1
+        if P_state > 0.0:
+            P = P_state
+            vj = math.sqrt(2.0 * P / rho)  # eq. 8
+            dP = ((Baf + P) * v2 - Baf * ratio * vj) / (Lf - y2)  # eq. 7, column L_f - y2
+        else:  # projection onto P >= 0 (module docstring)
+            P = 0.0
+            vj = 0.0
+            dP = max(0.0, Baf * v2 / (Lf - y2))
         Ffr = friction_force(v2, P, p)
         dv2 = (-DP * v2 - spring - Ffr - P * Ap) / mp  # eq. 2
-        if wet:
-            vj = math.sqrt(2.0 * P / rho)  # eq. 8
-            dP = ((Baf + P) * v2 - Baf * ratio * vj) / (Lf - y2)  # eq. 7, L_f - y2 column
-            dvol = Ao * vj
-        else:
-            dP = 0.0
-            dvol = 0.0
-        return [dI, v1, dv1, v2, dv2, dP, dvol]
+        return [dI, v1, dv1, v2, dv2, dP, Ao * vj]
 
     return rhs
 
 
-class _Latched:
-    """Event function that is ignored while it sits at exactly zero at the start of a segment
-    (numerics.md, "Events", fix 3): scipy treats g = 0 -> g <= 0 between the first two step
-    ends as a crossing and would fire again at the restart point. Until g leaves zero on its
-    non-triggering side it reports a constant of that sign, so no crossing can be seen."""
+class _JetStops:
+    """Terminal event "the jet stops": P + k max(v2, 0) crosses 0 downwards (module docstring).
 
-    def __init__(self, fn, direction: float, t0: float, y0, until: "Optional[_Latched]" = None,
-                 latch: bool = True):
-        self.fn = fn
-        self.direction = direction
-        self.terminal = True
-        self.armed = (not latch) or fn(t0, y0) != 0.0
-        self.sign = -direction  # the side the function must leave zero on
-        # Optional gate: once the ``until`` latch is armed this event is switched off for the
-        # rest of the segment. scipy evaluates the events in list order, so put ``until`` first.
-        self.until = until
+    Armed only once P exceeds ``p_floor`` (the absolute tolerance of P): every segment starts
+    with P pinned at exactly 0 (t = 0, after a clamp), where scipy would read g = 0 -> g <= 0 as
+    a crossing at the restart point (numerics.md, "Events", fix 3), and below its tolerance the
+    solver cannot tell P from 0 (the projection keeps such a state at P >= -atol, acting as 0).
+    """
 
-    def __call__(self, t, y):
-        if self.until is not None and self.until.armed:
-            return self.sign
-        g = self.fn(t, y)
+    terminal = True
+    direction = -1.0
+
+    def __init__(self, y0, p_floor: float):
+        self.p_floor = p_floor
+        self.armed = y0[5] > p_floor
+
+    def __call__(self, _t, y):
         if not self.armed:
-            if g * self.sign > 0.0:
+            if y[5] > self.p_floor:
                 self.armed = True
             else:
-                return self.sign
-        return g
+                return 1.0
+        return y[5] + _CREEP_WEIGHT_PA_S_PER_M * max(y[4], 0.0)
 
 
 def _validate(voltage, duration_ms, t_end_ms, rtol, atol):
@@ -222,6 +220,7 @@ def simulate(
     _validate(voltage, duration_ms, t_end_ms, rtol, 1e-9)
     if atol is None:
         atol = np.array([1e-9, 1e-12, 1e-9, 1e-12, 1e-9, 1e-2, 1e-16]) * (rtol / 1e-8)
+    p_floor = float(np.broadcast_to(np.asarray(atol, dtype=float), (7,))[5])  # atol of P [Pa]
 
     T = duration_ms * 1e-3
     t_end = t_end_ms * 1e-3
@@ -232,7 +231,6 @@ def simulate(
     bp_state: Dict[float, np.ndarray] = {}
 
     y = np.zeros(7)
-    mode = WET  # P = 0 and the fluid is at rest: eq. 7 gives dP/dt = 0 until the piston moves
     t = 0.0
     events: List[JetEvent] = []
     ts: List[np.ndarray] = []
@@ -246,39 +244,13 @@ def simulate(
     t_bp = next(bp_iter)
     while True:
         volt = voltage if t < T else 0.0
-        rhs = _rhs_factory(p, volt, mode)
-
-        evs = []
-        if mode == WET:
-            # P reaches 0 (retraction). Every wet segment starts at P = 0 (t = 0, or the piston
-            # moves forward again), so this event is latched until P has left zero; while P is
-            # still pinned at 0, the piston stopping (v2 crossing 0 downwards) ends the wet
-            # phase instead (it cannot compress the column any more).
-            ev_p = _Latched(lambda _t, yy: yy[5], -1.0, t, y)
-            evs.append(ev_p)
-            ev_stop = None
-            if not ev_p.armed:  # not latched: from v2 = 0 it must fire if v2 falls
-                ev_stop = _Latched(lambda _t, yy: yy[4], -1.0, t, y, until=ev_p, latch=False)
-                evs.append(ev_stop)
-            ev_peak = lambda _t, yy, rhs=rhs: rhs(_t, yy)[5]  # noqa: E731 - dP/dt = 0, max
-            ev_peak.terminal, ev_peak.direction = False, -1.0
-            evs.append(ev_peak)
-        else:
-            # The piston moves forward again: eq. 7 then raises P at once. A slack phase that
-            # starts while the piston still creeps forward (P hit 0 at the round-off end of the
-            # quasi-static balance of eq. 7, P ~ mPa) is ended when that creep speed doubles.
-            v0 = float(y[4])
-            ev_v = lambda _t, yy, v0=max(v0, 0.0): yy[4] - 2.0 * v0  # noqa: E731
-            ev_v.terminal, ev_v.direction = True, 1.0
-            evs.append(ev_v)
-            if v0 > 0.0:
-                ev_v2 = lambda _t, yy: yy[4]  # noqa: E731
-                ev_v2.terminal, ev_v2.direction = True, 1.0
-                evs.append(ev_v2)
-        ev_ipeak = lambda _t, yy, rhs=rhs: rhs(_t, yy)[0]  # noqa: E731 - dI/dt = 0, max
-        ev_ipeak.terminal, ev_ipeak.direction = False, -1.0
-        evs.append(ev_ipeak)
-        peak_events = [k for k, e in enumerate(evs) if not e.terminal]
+        rhs = _rhs_factory(p, volt)
+        ev_stop = _JetStops(y, p_floor)
+        ev_Ppeak = lambda _t, yy, rhs=rhs: rhs(_t, yy)[5]  # noqa: E731 - dP/dt = 0 (maxima)
+        ev_Ppeak.terminal, ev_Ppeak.direction = False, -1.0
+        ev_Ipeak = lambda _t, yy, rhs=rhs: rhs(_t, yy)[0]  # noqa: E731 - dI/dt = 0 (maxima)
+        ev_Ipeak.terminal, ev_Ipeak.direction = False, -1.0
+        evs = [ev_stop, ev_Ppeak, ev_Ipeak]
 
         sol = solve_ivp(rhs, (t, t_bp), y, method=method, rtol=rtol, atol=atol, events=evs)
         nfev += sol.nfev
@@ -287,33 +259,20 @@ def simulate(
             raise RuntimeError(f"solve_ivp failed at t = {t} s: {sol.message}")
         ts.append(sol.t)
         ys.append(sol.y)
-        for k in peak_events:
-            for te, ye in zip(sol.t_events[k], sol.y_events[k]):
-                if evs[k] is ev_ipeak:
-                    if ye[0] > peak_I[1]:
-                        peak_I = (te, ye[0])
-                elif ye[5] > peak_P[1]:
-                    peak_P = (te, ye[5])
+        for te, ye in zip(sol.t_events[1], sol.y_events[1]):
+            if ye[5] > peak_P[1]:
+                peak_P = (te, ye[5])
+        for te, ye in zip(sol.t_events[2], sol.y_events[2]):
+            if ye[0] > peak_I[1]:
+                peak_I = (te, ye[0])
         t = float(sol.t[-1])
         y = sol.y[:, -1].copy()
 
         if sol.status == 1:
-            if mode == WET:
-                # P reached 0 (or the piston stopped with P pinned at 0): clamp P exactly; the
-                # column goes slack (no flow, no suction). The stored event state is the root
-                # P = 0 (brentq leaves |P| at round-off level): store the clamped value.
-                y[5] = 0.0
-                ys[-1][5, -1] = 0.0
-                mode = SLACK
-                fired_p = len(sol.t_events[evs.index(ev_p)]) > 0
-                # "pressure_zero": the piston retracts and the jet stops. "creep_stop": P = 0
-                # reached while the piston creeps forward at round-off pressure (mPa), or the
-                # piston stopped with P still pinned at 0.
-                kind = "pressure_zero" if (fired_p and y[4] < 0.0) else "creep_stop"
-                events.append(JetEvent(t * 1e3, kind))
-            else:
-                mode = WET
-                events.append(JetEvent(t * 1e3, "piston_forward"))
+            # The jet stops: clamp P at 0 exactly (the root leaves |P| at round-off level).
+            y[5] = 0.0
+            ys[-1][5, -1] = 0.0
+            events.append(JetEvent(t * 1e3, "jet_stops"))
             continue
 
         bp_state[t_bp] = y.copy()

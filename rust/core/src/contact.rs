@@ -103,13 +103,35 @@ impl Contact {
         Contact { cfg, motion }
     }
 
-    /// Acceleration in the current mode: zero while resting or stuck.
+    /// Acceleration in the current mode at position `x`, velocity `v`: zero while resting or
+    /// stuck.
+    ///
+    /// In free flight a body at exactly zero velocity (just slipped, released from a stop or
+    /// reversed: those resets set v = 0) is not accelerated against its direction `s` while
+    /// static friction or the stop it leaves still holds it (Karnopp). The events that release a
+    /// body land on their pre-crossing side, where the applied force falls short of the bound by
+    /// round-off; without this rule the body would stick again at once, or sink into its stop,
+    /// for ever. Only v == 0 counts: trial stages past a genuine reversal must see the smooth
+    /// law, or the step's interpolant (and the event located on it) is spoiled.
     #[inline]
-    pub fn acceleration(&self, f: &Forces) -> f64 {
+    pub fn acceleration(&self, f: &Forces, x: f64, v: f64) -> f64 {
         match self.motion {
             Motion::Free(s) => {
-                let fr = if self.cfg.friction { f.kinetic * s as f64 } else { 0.0 };
-                (f.applied - fr) / self.cfg.mass
+                let s = s as f64;
+                let fr = if self.cfg.friction { f.kinetic * s } else { 0.0 };
+                let a = (f.applied - fr) / self.cfg.mass;
+                if v == 0.0 && s * a < 0.0 {
+                    let held_by_friction = self.cfg.friction && f.applied.abs() <= f.static_bound;
+                    let held_by_stop = if s > 0.0 {
+                        self.cfg.lower.map_or(false, |lo| x <= lo)
+                    } else {
+                        self.cfg.upper.map_or(false, |hi| x >= hi)
+                    };
+                    if held_by_friction || held_by_stop {
+                        return 0.0;
+                    }
+                }
+                a
             }
             _ => 0.0,
         }
@@ -183,10 +205,13 @@ impl Contact {
                 let rebound = e * v.abs();
                 // Predicted flight time under the current acceleration away from the stop.
                 let a_back = (f.applied.abs() + f.kinetic) / self.cfg.mass;
-                let short_flight = match ctx.fixed_step {
-                    Some(h) => rebound < 0.5 * self.cfg.rest_steps * h * a_back,
-                    None => false,
+                // A flight shorter than the method can resolve ends the cascade: `rest_steps`
+                // fixed steps, or 100 times the event time resolution (the Zeno tail).
+                let min_flight = match ctx.fixed_step {
+                    Some(h) => self.cfg.rest_steps * h,
+                    None => 100.0 * ctx.time_resolution,
                 };
+                let short_flight = 2.0 * rebound < min_flight * a_back;
                 if (rebound <= self.cfg.rest_speed || short_flight) && release <= 0.0 {
                     *v = 0.0;
                     self.motion = Motion::Resting(stop);

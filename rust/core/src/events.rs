@@ -27,19 +27,31 @@ fn post_side(dir: Direction, g_start: f64, g: f64) -> bool {
 /// Locate the crossing of `g` inside [a, b], where `g(a) = ga` is on the pre-crossing side and
 /// `g(b) = gb` on the post-crossing side, to within `tol` in time. Returns the pre-crossing end
 /// of the final bracket.
+///
+/// Regula falsi with the Anderson-Bjorck scaling of a retained end (superlinear where plain
+/// Illinois halving stalls on a one-sided approach), a closing probe (a point within tol/2 of an
+/// end moves to tol/2 from it, so the bracket collapses in one step once the root is that close),
+/// and bisection whenever three iterations failed to halve the bracket.
 pub fn locate(mut g: impl FnMut(f64) -> f64, dir: Direction, mut a: f64, mut ga: f64, mut b: f64, mut gb: f64, tol: f64) -> f64 {
     let g_start = ga;
-    // Which end was kept in the last iteration: -1 = a, +1 = b (for the Illinois halving).
-    let mut kept = 0i8;
-    for iter in 0..200 {
-        if b - a <= tol {
+    let half = 0.5 * tol;
+    // Which end was replaced last: -1 = b (a retained), +1 = a (b retained).
+    let mut replaced = 0i8;
+    let mut width_ref = b - a;
+    let mut since_halved = 0;
+    for _ in 0..200 {
+        let w = b - a;
+        if w <= tol {
             break;
         }
-        // Regula falsi point; bisection every 8th iteration and whenever it would leave (a, b).
-        let mut c = if iter % 8 == 7 || gb == ga { 0.5 * (a + b) } else { b - gb * (b - a) / (gb - ga) };
-        let margin = 0.25 * tol;
-        if !(c > a + margin && c < b - margin) {
-            c = 0.5 * (a + b);
+        let mut c = if since_halved >= 3 || gb == ga { a + 0.5 * w } else { b - gb * (b - a) / (gb - ga) };
+        if !(c > a && c < b) {
+            c = a + 0.5 * w;
+        }
+        if c - a < half {
+            c = a + half;
+        } else if b - c < half {
+            c = b - half;
         }
         let gc = g(c);
         if !gc.is_finite() {
@@ -48,19 +60,27 @@ pub fn locate(mut g: impl FnMut(f64) -> f64, dir: Direction, mut a: f64, mut ga:
             continue;
         }
         if post_side(dir, g_start, gc) {
+            if replaced == -1 {
+                let m = 1.0 - gc / gb;
+                ga *= if m > 0.0 { m } else { 0.5 };
+            }
             b = c;
             gb = gc;
-            if kept == -1 {
-                ga *= 0.5;
-            }
-            kept = -1;
+            replaced = -1;
         } else {
+            if replaced == 1 {
+                let m = 1.0 - gc / ga;
+                gb *= if m > 0.0 { m } else { 0.5 };
+            }
             a = c;
             ga = gc;
-            if kept == 1 {
-                gb *= 0.5;
-            }
-            kept = 1;
+            replaced = 1;
+        }
+        if b - a <= 0.5 * width_ref {
+            width_ref = b - a;
+            since_halved = 0;
+        } else {
+            since_halved += 1;
         }
     }
     a

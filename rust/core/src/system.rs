@@ -42,6 +42,9 @@ impl Direction {
 pub struct EventCtx {
     /// The fixed step of a fixed-step method; `None` for adaptive DOPRI5.
     pub fixed_step: Option<f64>,
+    /// The time resolution of event location at this instant: two events closer than this
+    /// cannot be told apart (a flight shorter than it is a Zeno cascade's tail).
+    pub time_resolution: f64,
 }
 
 /// What happened at an event.

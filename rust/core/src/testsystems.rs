@@ -116,7 +116,7 @@ impl Oscillator {
 impl System<2> for Oscillator {
     #[inline]
     fn rhs(&self, _t: f64, y: &State<2>) -> State<2> {
-        let a = self.contact.acceleration(&self.forces(y));
+        let a = self.contact.acceleration(&self.forces(y), y[0], y[1]);
         match self.contact.motion {
             Motion::Free(_) => State::<2>::new(y[1], a),
             _ => State::<2>::zeros(),

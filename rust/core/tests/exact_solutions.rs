@@ -258,15 +258,18 @@ fn time_events_are_hit_exactly() {
 
 #[test]
 fn a_cascade_without_a_rest_rule_still_ends_at_the_accumulation_time() {
-    // rest_speed = 0: the cascade runs until the flights drop below the event time resolution,
-    // then the ball rests at T_inf = t1 (1 + e) / (1 - e) without falling through.
+    // rest_speed = 0: the cascade runs until the flights drop below what the event layer can
+    // resolve, then the ball rests just before T_inf = t1 (1 + e) / (1 - e), never falling through.
     let p = OscillatorParams { force: -G, lower: Some(0.0), e_lower: 0.5, rest_speed: 0.0, ..Default::default() };
     let mut sys = Oscillator::new(p, 1.0, 0.0).unwrap();
     let mut log = Log { min_x: 1.0, max_x: 1.0, ..Default::default() };
     integrate(&mut sys, 0.0, State::<2>::new(1.0, 0.0), 10.0, Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, &Options::default(), &mut log).unwrap();
     let t_inf = (2.0 / G).sqrt() * 3.0;
     let rest = log.events.iter().find(|ev| ev.1 == "rest_lower").expect("rests");
-    assert!((rest.0 - t_inf).abs() < 1e-9, "{} vs {t_inf}", rest.0);
+    // It rests once the next flight is shorter than 100 event time resolutions (1e-12 x 10 s):
+    // the remaining flights add up to less than that over (1 - e).
+    let remaining_bound = 100.0 * 1e-12 * 10.0 / (1.0 - 0.5);
+    assert!(rest.0 <= t_inf + 1e-12 && t_inf - rest.0 < remaining_bound, "{} vs {t_inf}", rest.0);
     assert!(log.min_x >= -1e-15, "{}", log.min_x);
 }
 

@@ -142,7 +142,7 @@ fn run<const N: usize, S: System<N>, O: Observer<N>, St: Stepper<N>>(
     obs: &mut O,
 ) -> Result<Solution<N>, SolveError> {
     let mut d = Driver {
-        ctx: EventCtx { fixed_step: method.fixed_step() },
+        ctx: EventCtx { fixed_step: method.fixed_step(), time_resolution: 0.0 },
         opts: *opts,
         t0,
         t_end,
@@ -227,6 +227,7 @@ fn run<const N: usize, S: System<N>, O: Observer<N>, St: Stepper<N>>(
         y = y1;
         if time_event == Some(t) {
             let before = y;
+            d.ctx.time_resolution = opts.event_tol * d.time_scale(t);
             let out = sys.apply_time_event(t, &mut y, &d.ctx);
             d.count_event(t)?;
             obs.event(t, out.label, &before, &y);
@@ -297,6 +298,7 @@ impl Driver {
         loop {
             if let Some((k, _)) = fired {
                 let before = *y;
+                self.ctx.time_resolution = self.opts.event_tol * self.time_scale(t);
                 let out = sys.apply_event(k, t, y, &self.ctx);
                 self.count_event(t)?;
                 obs.event(t, out.label, &before, y);

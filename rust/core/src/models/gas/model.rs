@@ -157,29 +157,6 @@ fn sq(x: f64) -> f64 {
     x * x
 }
 
-/// Acceleration (force / unit mass) of a body in free mode whose velocity is exactly zero: it has
-/// just been released or reversed at a threshold that the event layer located on its
-/// pre-crossing side, so the force may still be a hair inside the static bound. Karnopp's rule
-/// applies: a force within the static friction bound does not accelerate, a larger one
-/// accelerates against friction in its own direction; and a stop's reaction holds a body at
-/// rest on it. Without this the body would chatter between stick and slip at one instant.
-/// (Shared by the SI model, with its own units.)
-#[inline]
-pub(crate) fn at_rest_acceleration(applied: f64, friction: f64, x: f64, lower: f64, upper: f64) -> f64 {
-    let a = if applied > friction {
-        applied - friction
-    } else if applied < -friction {
-        applied + friction
-    } else {
-        0.0
-    };
-    if (x <= lower && a < 0.0) || (x >= upper && a > 0.0) {
-        0.0
-    } else {
-        a
-    }
-}
-
 impl GasInjector {
     /// The model at rail pressure `pressure` [Pa, absolute], supply on from t = 0 with no pulse end
     /// scheduled ([`GasInjector::set_pulse_end`] schedules one). Validates everything.
@@ -562,11 +539,9 @@ impl System<6> for GasInjector {
         if let Motion::Free(_) = self.contact.motion {
             let applied = self.applied(t, y);
             dy[idx::LIFT] = v;
-            dy[idx::VELOCITY] = if v == 0.0 {
-                at_rest_acceleration(applied, c.g4, y[idx::LIFT], 0.0, 1.0)
-            } else {
-                self.contact.acceleration(&Forces { applied, kinetic: c.g4, ..Forces::default() })
-            };
+            // Karnopp at release and reversal: crate::contact::Contact::acceleration.
+            let f = Forces { applied, kinetic: c.g4, static_bound: c.g4, ..Forces::default() };
+            dy[idx::VELOCITY] = self.contact.acceleration(&f, y[idx::LIFT], v);
         }
         // Coil (eq. 13 with `supply_droop`; `current_decay` after the pulse).
         let b = self.branch as usize;

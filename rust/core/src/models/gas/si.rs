@@ -11,7 +11,7 @@
 //! - eq. 15-16: dm/dt = A_FO (x / x_max) p f(nu) / sqrt(R' T).
 
 use super::chart::PulsedInjector;
-use super::model::{at_rest_acceleration, REST_SPEED, REST_STEPS};
+use super::model::{REST_SPEED, REST_STEPS};
 use super::output::Sample;
 use super::params::{check_pressure, CoilBranch, PhysicalParams};
 use crate::contact::{Contact, ContactConfig, ContactEvent, Forces, Motion, Stop};
@@ -136,11 +136,8 @@ impl System<4> for GasInjectorSi {
         if let Motion::Free(_) = self.contact.motion {
             let applied = self.applied(y);
             dy[0] = y[1];
-            dy[1] = if y[1] == 0.0 {
-                at_rest_acceleration(applied, self.p.friction, y[0], 0.0, self.p.x_max) / self.p.mass
-            } else {
-                self.contact.acceleration(&Forces { applied, kinetic: self.p.friction, ..Forces::default() })
-            };
+            let f = Forces { applied, kinetic: self.p.friction, static_bound: self.p.friction, ..Forces::default() };
+            dy[1] = self.contact.acceleration(&f, y[0], y[1]);
         }
         if self.supply_on {
             let b = self.branch();

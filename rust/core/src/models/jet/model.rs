@@ -238,34 +238,12 @@ impl JetInjector {
         }
     }
 
-    /// Tip acceleration under exact stick-slip (m/s^2): the contact's, except at the instant
-    /// of breakaway. The slip event is located on its pre-crossing side, so right after it
-    /// |applied| is still (by round-off) within the static bound, and since the Stribeck law's
-    /// kinetic force at v = 0 equals that bound, (applied - s kinetic) / m has the wrong sign:
-    /// the tip would reverse at once, stick, slip again, ... (a Zeno loop of stick/slip pairs).
-    /// Karnopp's rule settles it: a tip at zero speed whose applied force is within the static
-    /// bound does not accelerate. So in Free(s) with s v <= 0 and |applied| <= bound, a = 0
-    /// until the force leaves the bound (continuously: kinetic(0) = bound). Trial states past a
-    /// genuine velocity reversal are the only other place this acts, and the velocity-zero
-    /// event cuts the step there. (Limit: a tip waiting here while the force swings past the
-    /// *opposite* bound would need a change of direction that only `contact.rs` can make; for a
-    /// force crossing the bound at a nonzero rate the wait lasts round-off time.)
+    /// Tip acceleration under exact stick-slip (m/s^2); breakaway follows Karnopp's rule in
+    /// [`Contact::acceleration`](crate::contact::Contact::acceleration).
     #[inline]
     fn stick_slip_acceleration(&self, e: &JetTerms) -> f64 {
         let v = e.x.tip_vel_m_s;
-        let f = self.contact_forces(e, v);
-        let a = self.contact.acceleration(&f);
-        match self.contact.motion {
-            Motion::Free(s) => {
-                let s = s as f64;
-                if s * v <= 0.0 && s * a < 0.0 && e.tip_applied.abs() <= f.static_bound {
-                    0.0
-                } else {
-                    a
-                }
-            }
-            _ => a,
-        }
+        self.contact.acceleration(&self.contact_forces(e, v), e.x.tip_pos_m, v)
     }
 
     /// The fluid column L_f - y2 (m), bounded below so trial stages never divide by ~0.
