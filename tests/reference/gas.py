@@ -26,6 +26,7 @@ Public API: :class:`GasParams`, :func:`simulate`, :func:`injected_mass_mg`, :fun
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Callable, List, Optional, Sequence
 
@@ -187,11 +188,11 @@ def full_open_rate_mg_per_ms(pressure_bar: float, params: GasParams = PAPER) -> 
 
 
 def _validate(injection_time_ms: float, pressure_bar: float, params: GasParams, rtol, atol):
-    if not (isinstance(injection_time_ms, (int, float)) and math.isfinite(injection_time_ms)):
+    if not (isinstance(injection_time_ms, numbers.Real) and math.isfinite(injection_time_ms)):
         raise ValueError(f"injection_time_ms = {injection_time_ms!r}: must be a finite number")
     if not 0.0 <= injection_time_ms <= 1000.0:
         raise ValueError(f"injection_time_ms = {injection_time_ms}: allowed range is [0, 1000] ms")
-    if not (isinstance(pressure_bar, (int, float)) and math.isfinite(pressure_bar)):
+    if not (isinstance(pressure_bar, numbers.Real) and math.isfinite(pressure_bar)):
         raise ValueError(f"pressure_bar = {pressure_bar!r}: must be a finite number")
     p_min = params.critical_pressure_ratio * params.p_amb_bar
     if not p_min <= pressure_bar <= 1000.0:
@@ -298,7 +299,8 @@ def simulate(
             elif not pulse_on:
                 raise RuntimeError(
                     f"needle stuck open at X = {y[0]:.6g} after the pulse (|F| = {abs(F):.6g} <= "
-                    f"g4 = {p.g4}): pressure_bar = {pressure_bar} is too low to close it"
+                    f"g4 = {p.g4}): at pressure_bar = {pressure_bar} the closing force cannot "
+                    "overcome the friction"
                 )
         return False
 
@@ -438,6 +440,9 @@ def simulate(
                 record("rest_" + name)
                 continue
 
+        if name in ("seat", "stop"):
+            # The root is X = 0 (or 1) up to brentq's round-off: store the contact position.
+            seg_y[-1][0, -1] = 0.0 if name == "seat" else 1.0
         if name == "seat":  # eq. 12 at X = 0
             y[0] = 0.0
             rebound = -sqrt_xi * y[1]
@@ -495,9 +500,11 @@ def simulate(
         tt = samples
         yy = sample_out
         yy[:, samples >= t] = y[:, None]  # resting closed from the end of the run on
-    else:
-        tt = np.concatenate(seg_t) if seg_t else np.zeros(1)
-        yy = np.concatenate(seg_y, axis=1) if seg_y else np.zeros((4, 1))
+        # Dense output next to a contact event can be a round-off outside the stops.
+        yy[0] = np.clip(yy[0], 0.0, 1.0)
+    else:  # every segment's steps, then the final (post-event, resting) state
+        tt = np.concatenate(seg_t + [np.array([t])])
+        yy = np.concatenate(seg_y + [y[:, None]], axis=1)
     return GasResult(
         t_ms=tt * ms_per_theta,
         X=yy[0],

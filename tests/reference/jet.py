@@ -38,6 +38,7 @@ Public API: :class:`JetParams`, :func:`simulate`, :func:`steady_state`, :func:`f
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional
 
@@ -180,7 +181,7 @@ class _JetStops:
 
 def _validate(voltage, duration_ms, t_end_ms, rtol, atol):
     for name, val in (("voltage", voltage), ("duration_ms", duration_ms), ("t_end_ms", t_end_ms)):
-        if not (isinstance(val, (int, float)) and math.isfinite(val)):
+        if not (isinstance(val, numbers.Real) and math.isfinite(val)):
             raise ValueError(f"{name} = {val!r}: must be a finite number")
     if not -1000.0 <= voltage <= 1000.0:
         raise ValueError(f"voltage = {voltage}: allowed range is [-1000, 1000] V")
@@ -201,7 +202,8 @@ def simulate(
     params: Optional[JetParams] = None,
     method: str = "DOP853",
 ) -> JetResult:
-    """Step response: ``voltage`` [V] for ``duration_ms``, then 0 V (driver short), from rest.
+    """Step response from rest: ``voltage`` [V] for ``duration_ms``, then 0 V (the driver holds
+    the coil at 0 V, so the current decays through R against the back-EMF).
 
     ``t_end_ms`` defaults to ``duration_ms + 10``. ``atol`` defaults to per-state absolute
     tolerances scaled to each state's size (1e-9 A, 1e-12 m, 1e-9 m/s, 1e-2 Pa, 1e-16 m^3)
@@ -285,18 +287,18 @@ def simulate(
 
     tt = np.concatenate(ts)
     yy = np.concatenate(ys, axis=1)
-    for i in range(yy.shape[1]):  # include step points in the maxima
-        if yy[5, i] > peak_P[1]:
-            peak_P = (tt[i], yy[5, i])
-        if yy[0, i] > peak_I[1]:
-            peak_I = (tt[i], yy[0, i])
+    iP, iI = int(np.argmax(yy[5])), int(np.argmax(yy[0]))  # step points count as well
+    if yy[5, iP] > peak_P[1]:
+        peak_P = (tt[iP], yy[5, iP])
+    if yy[0, iI] > peak_I[1]:
+        peak_I = (tt[iI], yy[0, iI])
 
     rho, Ao = p.rho_kg_per_m3, p.A_o_m2
     yy[5] = np.maximum(yy[5], 0.0)  # module docstring, layer 2
     jet = np.sqrt(2.0 * yy[5] / rho)
     t_window = T_sim / 3.0
     y_a = bp_state.get(2.0 * T_sim / 3.0)
-    y_b = bp_state[T_sim]
+    y_b = bp_state.get(T_sim, np.zeros(7))  # no pulse (duration 0): the initial state
     steady = (y_b[6] - y_a[6]) / (Ao * t_window) if (y_a is not None and t_window > 0) else 0.0
     summary = {
         "steady_jet_speed_m_s": float(steady),

@@ -10,6 +10,7 @@
 //! - [`sweep`]: parallel sweeps (rayon) with per-item status instead of panics.
 
 pub mod contact;
+pub mod custom;
 pub mod error;
 pub mod events;
 pub mod expr;

@@ -14,6 +14,7 @@ pub mod extra;
 pub mod model;
 pub mod output;
 pub mod params;
+pub mod predict;
 pub mod si;
 #[cfg(test)]
 mod tests;
