@@ -158,19 +158,28 @@ def fd_jacobian(ev: _Evaluator, x: np.ndarray, free: Sequence[FreeParameter], fd
 
 def uncertainty(jac: np.ndarray, residuals: np.ndarray, names: Sequence[str], std_known: bool,
                 n_obs: int, rel_tol: float = 1e-8):
-    """Covariance from the Jacobian of the weighted residuals: (J^T J)^-1, scaled by the residual
-    variance when std is unknown. Flags parameters along near-singular directions."""
+    """Covariance from the Jacobian of the weighted residuals, (J^T J)^-1 (scaled by the residual
+    variance when std is unknown), and the parameters the data cannot identify.
+
+    Identifiability is judged on the column-normalised Jacobian, so that units do not matter:
+    a singular value below sqrt(rel_tol) of the largest is a direction the data do not see, and
+    every parameter that loads on it (|component| > 0.3) is flagged, its standard error infinite.
+    """
     p = jac.shape[1]
-    u, s, vt = np.linalg.svd(jac, full_matrices=False)
+    norms = np.linalg.norm(jac, axis=0)
+    dead = norms <= 0
+    jn = jac / np.where(dead, 1.0, norms)[None, :]
+    u, s, vt = np.linalg.svd(jn, full_matrices=False)
     smax = s[0] if s.size else 0.0
-    keep = s > rel_tol ** 0.5 * smax if smax > 0 else np.zeros_like(s, dtype=bool)
+    keep = s > np.sqrt(rel_tol) * smax if smax > 0 else np.zeros_like(s, dtype=bool)
     inv_s2 = np.where(keep, 1.0 / np.where(keep, s, 1.0) ** 2, 0.0)
-    cov = (vt.T * inv_s2) @ vt
+    cov_n = (vt.T * inv_s2) @ vt
+    d = np.where(dead, np.inf, norms)
+    cov = cov_n / np.outer(d, d)
     if not std_known:
         dof = max(n_obs - p, 1)
         cov = cov * float(residuals @ residuals) / dof
-    # Parameters that load on the dropped (near-singular) directions cannot be identified.
-    flagged = set()
+    flagged = {names[j] for j in np.where(dead)[0]}
     for k in np.where(~keep)[0]:
         for j in np.where(np.abs(vt[k]) > 0.3)[0]:
             flagged.add(names[j])
@@ -179,8 +188,8 @@ def uncertainty(jac: np.ndarray, residuals: np.ndarray, names: Sequence[str], st
         if names[j] in flagged:
             stderr[j] = np.inf
     with np.errstate(invalid="ignore", divide="ignore"):
-        d = np.sqrt(np.diag(cov))
-        corr = cov / np.outer(d, d)
+        sd = np.sqrt(np.diag(cov_n))
+        corr = cov_n / np.outer(sd, sd)
     corr[~np.isfinite(corr)] = np.nan
     np.fill_diagonal(corr, 1.0)
     return stderr, corr, sorted(flagged, key=list(names).index), s

@@ -53,7 +53,7 @@ fn physical_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<PhysicalParams> {
 }
 
 /// The parameter set in the form the model runs in (dimensionless); `form` says how `params` is given.
-fn params_from(form: &str, d: Option<&Bound<'_, PyDict>>) -> PyResult<DimensionlessParams> {
+pub(crate) fn params_from(form: &str, d: Option<&Bound<'_, PyDict>>) -> PyResult<DimensionlessParams> {
     match form {
         "dimensionless" => dimensionless_from(d),
         "physical" => Ok(physical_from(d)?.to_dimensionless()),
@@ -61,7 +61,7 @@ fn params_from(form: &str, d: Option<&Bound<'_, PyDict>>) -> PyResult<Dimensionl
     }
 }
 
-fn effects_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<GasEffects> {
+pub(crate) fn effects_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<GasEffects> {
     GasEffects::none().with_pairs(&pairs_from("effect parameter", d)?).map_err(to_py_err)
 }
 
@@ -92,7 +92,7 @@ fn pulse_ms(name: &str, t: f64) -> PyResult<f64> {
 }
 
 /// Integrator from its Python name; `atol` defaults to `rtol` (the model's state is O(1)).
-fn run_config(integrator: &str, rtol: f64, atol: Option<f64>, dt_ms: f64, closing_horizon_ms: f64, event_samples: Option<usize>) -> PyResult<RunConfig> {
+pub(crate) fn run_config(integrator: &str, rtol: f64, atol: Option<f64>, dt_ms: f64, closing_horizon_ms: f64, event_samples: Option<usize>) -> PyResult<RunConfig> {
     let rtol = finite("rtol", rtol)?;
     let atol = finite("atol", atol.unwrap_or(rtol))?;
     let dt_ms = finite("dt_ms", dt_ms)?;

@@ -15,7 +15,7 @@ use pyo3::types::{PyDict, PyList};
 
 /// Parameters from a dict {name: float} over the defaults. Unknown names and non-numbers are a
 /// TypeError; a value out of its range, or parameters that do not fit together, a ValueError.
-fn params_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<JetParams> {
+pub(crate) fn params_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<JetParams> {
     let mut p = JetParams::default();
     if let Some(d) = d {
         for (k, v) in d.iter() {
@@ -52,12 +52,12 @@ fn params_dict<'py>(py: Python<'py>, p: &JetParams) -> PyResult<Bound<'py, PyDic
     Ok(d)
 }
 
-fn friction_from(name: &str) -> PyResult<FrictionModel> {
+pub(crate) fn friction_from(name: &str) -> PyResult<FrictionModel> {
     FrictionModel::from_name(name).map_err(to_py_err)
 }
 
 /// The drive: a sampled trace if both arrays are given, else a step.
-fn drive_from(
+pub(crate) fn drive_from(
     voltage: f64,
     duration_s: f64,
     trace_t_s: Option<Vec<f64>>,

@@ -7,6 +7,7 @@ mod convert;
 mod core_api;
 mod gas;
 mod jet;
+mod predict;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -14,5 +15,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     core_api::register(m)?;
     gas::register(m)?;
     jet::register(m)?;
+    predict::register(m)?;
     Ok(())
 }
