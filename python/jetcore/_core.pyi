@@ -16,6 +16,7 @@ def simulate_oscillator(
 ) -> Dict[str, Any]: ...
 
 # --- rust/py/src/predict.rs: many parameter sets x experiments ------------------------------
+def check_custom_terms(model: str, terms: List[Tuple[str, str]], param_names: List[str]) -> None: ...
 _Custom = Optional[Tuple[List[Tuple[str, str]], List[str], List[List[float]]]]
 def gas_predict(
     param_sets: List[Dict[str, float]], effects: List[Dict[str, float]], groups: List[Dict[str, Any]], *,

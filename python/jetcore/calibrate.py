@@ -204,6 +204,7 @@ def fit(
     seed: int = 0,
     fd_step: float = 1e-5,
     max_calls: int = 400,
+    tol: float = 1e-8,
     progress: Optional[Callable[[int, float], None]] = None,
 ) -> FitResult:
     """Fit the ``free`` parameters of ``problem``.
@@ -211,8 +212,9 @@ def fit(
     ``method``: ``"least_squares"`` (scipy trust-region reflective on std-weighted residuals,
     Jacobian by forward differences in one parallel model call) or ``"nelder-mead"`` (the
     paper's eq. 22: sum of absolute errors). ``starts`` > 1 adds random starts inside the bounds
-    (seeded); the best is returned and all are listed in ``starts``. Ctrl-C returns the best point
-    so far with ``interrupted=True``.
+    (seeded); the best is returned and all are listed in ``starts``. ``tol``: the relative
+    change of cost and parameters at which least squares stops (1e-8 resolves chi^2 far below
+    what any test on it needs). Ctrl-C returns the best point so far with ``interrupted=True``.
     """
     free = list(free)
     if not free:
@@ -240,7 +242,7 @@ def fit(
     runs, interrupted = [], False
     try:
         for xs in start_points:
-            runs.append(_one_start(ev, free, xs, lo, hi, method, fd_step, max_calls))
+            runs.append(_one_start(ev, free, xs, lo, hi, method, fd_step, max_calls, tol))
     except KeyboardInterrupt:
         interrupted = True
     if interrupted and ev.best_x is None:
@@ -264,7 +266,7 @@ def fit(
     )
 
 
-def _one_start(ev, free, x0, lo, hi, method, fd_step, max_calls) -> dict:
+def _one_start(ev, free, x0, lo, hi, method, fd_step, max_calls, tol) -> dict:
     if method == "least_squares":
         jac_cache = {}
 
@@ -277,7 +279,7 @@ def _one_start(ev, free, x0, lo, hi, method, fd_step, max_calls) -> dict:
 
         scale = np.array([p.scale for p in free])
         res = optimize.least_squares(ev.residuals, x0, jac=jac, bounds=(lo, hi), x_scale=scale,
-                                     method="trf", max_nfev=max_calls, xtol=1e-10, ftol=1e-10, gtol=1e-10)
+                                     method="trf", max_nfev=max_calls, xtol=tol, ftol=tol, gtol=tol)
         return {"x": res.x, "cost": float(res.cost), "success": bool(res.success), "message": res.message}
 
     def abs_error(x):
@@ -285,7 +287,7 @@ def _one_start(ev, free, x0, lo, hi, method, fd_step, max_calls) -> dict:
         return float(np.sum(np.abs(r)))
 
     res = optimize.minimize(abs_error, x0, method="Nelder-Mead", bounds=list(zip(lo, hi)),
-                            options={"maxfev": max_calls, "xatol": 1e-8, "fatol": 1e-10})
+                            options={"maxfev": max_calls, "xatol": tol, "fatol": tol})
     r = ev.residuals(np.clip(res.x, lo, hi))
     return {"x": np.clip(res.x, lo, hi), "cost": 0.5 * float(r @ r), "success": bool(res.success), "message": str(res.message)}
 

@@ -100,8 +100,13 @@ def _add_demo(sub) -> None:
     p.set_defaults(func=_cmd_demo)
 
 
-# Commands register themselves here; each adds a subparser.
-COMMANDS: list[Callable] = [_add_demo, _add_ball]
+# Every command: (module, function) adding its subparser; imported when the parser is built.
+COMMANDS: list[tuple[str, str]] = [
+    ("jetcore.cli", "_add_demo"),
+    ("jetcore.cli", "_add_ball"),
+    ("jetcore.cli_diagnose", "add_diagnose"),
+    ("jetcore.cli_diagnose", "add_improve"),
+]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -111,8 +116,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"jetcore {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for add in COMMANDS:
-        add(sub)
+    import importlib
+
+    for module, name in COMMANDS:
+        getattr(importlib.import_module(module), name)(sub)
     return parser
 
 

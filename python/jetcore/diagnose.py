@@ -225,6 +225,8 @@ class Refit:
     p_value_fit: Optional[float]
     adequate: bool
     explained_share: Optional[float]
+    lr_p_value_adjusted: float = 1.0
+    residuals: dict = field(default_factory=dict)
 
 
 def information_criteria(chi2_or_rss: float, n: int, k: int, std_known: bool) -> tuple[float, float]:
@@ -241,3 +243,391 @@ class Diagnosis:
     base_fit: Optional[FitResult] = None
     refits: dict = field(default_factory=dict)
     regions: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        """The JSON contract of ``jetcore diagnose --json``: baseline, ranking, verdict."""
+        return _json_safe({"baseline": self.baseline, "ranking": self.ranking, "verdict": self.verdict})
+
+
+# --- the diagnosis ----------------------------------------------------------------------------
+
+def _structure(problem, z: np.ndarray):
+    """Groups and coordinates in the data's natural order, their labels and units."""
+    q = np.asarray(problem.quantity)
+    if hasattr(problem, "pressure_bar"):
+        is_mass = q == "injected_mass"
+        coords = np.where(is_mass, problem.injection_time_ms, problem.time_ms)
+        groups = np.array([f"{p:g} bar" if m else f"{p:g} bar, {qq} trace" for p, m, qq in
+                           zip(problem.pressure_bar, is_mass, q)])
+    else:
+        coords = problem.time_ms
+        groups = np.array([f"{e}, {qq}" for e, qq in zip(problem.experiment, q)])
+    return groups, coords
+
+
+_UNITS = {"injected_mass": "mg", "current": "A", "needle_lift": "mm", "coil_position": "mm",
+          "piston_position": "mm", "jet_speed": "m/s"}
+
+
+def residual_analysis(problem, predicted: np.ndarray, n_params: int, alpha: float = ALPHA) -> dict:
+    """Goodness of fit, structure tests and regions of one set of predictions."""
+    obs = problem.observed
+    raw = predicted - obs
+    std_known = problem.std is not None
+    z = raw / problem.std if std_known else raw / max(np.std(raw), 1e-300)
+    n = len(obs)
+    dof = n - n_params
+    chi2 = float(z @ z) if std_known else None
+    p = chi2_test(chi2, dof)
+    groups, coords = _structure(problem, z)
+    runs_p = runs_test(z, groups)
+    rho, rho_p = lag1_autocorrelation(z, groups)
+    regions = []
+    for quantity in _ordered_unique(problem.quantity):
+        sel = np.asarray(problem.quantity) == quantity
+        coord_unit = "ms"
+        regions += find_regions(z[sel], raw[sel], groups[sel], coords[sel], _UNITS.get(quantity, ""), coord_unit,
+                                lambda g: g)
+    regions.sort(key=lambda r: -r.max_abs_residual * r.n)
+    if std_known:
+        adequate = p is not None and p >= alpha
+    else:  # no stated noise: judge by structure alone
+        adequate = runs_p >= alpha and rho_p >= alpha
+    return {
+        "n": n, "dof": dof, "rms": float(np.sqrt(np.mean(raw ** 2))), "chi2": chi2,
+        "chi2_per_dof": (chi2 / dof) if chi2 is not None and dof > 0 else None, "p_value": p,
+        "runs_p_value": runs_p, "lag1_autocorrelation": rho, "autocorrelation_p_value": rho_p,
+        "adequate": bool(adequate), "regions": regions, "normalized_residuals": z,
+    }
+
+
+def _region_dicts(regions: Sequence[Region], limit: int = 10) -> list:
+    return [{"group": r.group, "range": r.label, "from": r.start, "to": r.end, "points": r.n,
+             "sign": "high" if r.sign > 0 else "low", "max_abs_residual": r.max_abs_residual, "unit": r.unit,
+             "description": r.describe()} for r in regions[:limit]]
+
+
+def _refit_start(p) -> float:
+    """A start for an effect parameter's refit: a small step into its acting side (the null
+    value is often a bound, where the fit's first steps would be blocked)."""
+    inward = 1.0 if p.upper > p.null else -1.0
+    return float(np.clip(p.null + inward * 0.1 * p.scale, p.lower, p.upper))
+
+
+def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optional[Sequence[str]] = None,
+             free: Optional[Sequence[FreeParameter]] = None, custom: Sequence = (), top: int = 3,
+             alpha: float = ALPHA, progress: Optional[Callable[[str], None]] = None,
+             problem_kw: Optional[dict] = None) -> Diagnosis:
+    """Fit the model (with ``with_effects`` already in it), find where it fails, rank every
+    candidate effect by a score test, refit the ``top`` candidates, and give a verdict.
+
+    ``free``: the base free set (default: the model's documented default set); ``custom``: the
+    user's :class:`jetcore.effects.CustomEffect` candidates.
+    """
+    from jetcore import effects as fx
+    from jetcore.problems import problem_for
+
+    say = progress or (lambda s: None)
+    kind = data.model
+    custom = list(custom)
+    if free is None:
+        free = default_free(kind)
+    free = list(free)
+    with_list = [fx.get(kind, n, custom) for n in with_effects]
+    base_free = free + [p.free() for e in with_list for p in e.params if p.name not in {f.name for f in free}]
+    cands = [e for e in (fx.catalogue(kind) + custom) if e.name not in {w.name for w in with_list}]
+    if candidates is not None:
+        cands = [fx.get(kind, n, custom) for n in candidates]
+        cands = [e for e in cands if e.name not in {w.name for w in with_list}]
+    problem = problem_for(model, data, custom=custom, **(problem_kw or {}))
+    # Effects already in the model start just inside their acting side, so the fit can move them.
+    start = {}
+    for e in with_list:
+        for p in e.params:
+            if problem.value_of(p.name) == p.null:
+                start[p.name] = _refit_start(p)
+    if start:
+        problem = _with_values(problem, start)
+
+    say(f"fitting the base model ({len(base_free)} free parameters) to {len(problem.observed)} observations")
+    base = fit(problem, base_free)
+    res = residual_analysis(problem, base.predicted, len(base_free), alpha)
+    say(f"base fit: chi2/dof = {_fmt(res['chi2_per_dof'])}, p = {_fmt(res['p_value'])}, "
+        f"{'consistent with noise' if res['adequate'] else 'misfit beyond the noise'}")
+    base_problem = _with_values(problem, dict(zip(base.names, base.values)))
+
+    say(f"ranking {len(cands)} candidate effects by a score test")
+    scores = [score_test(base_problem, base, base_free, _spec(e)) for e in cands]
+    adj = holm([s.p_value for s in scores]) if scores else []
+    order = sorted(range(len(cands)), key=lambda i: (scores[i].p_value, -scores[i].statistic))
+
+    refits = {}
+    for i in order[:top]:
+        e = cands[i]
+        say(f"refitting with {e.name}")
+        refits[e.name] = _refit(base_problem, base, base_free, e, res, alpha)
+    lr_adj = holm([r.lr_p_value for r in refits.values()] + [1.0] * (len(cands) - len(refits))) if refits else []
+    for (name, r), pa in zip(list(refits.items()), lr_adj):
+        r.lr_p_value_adjusted = pa
+
+    ranking = []
+    for i in order:
+        e = cands[i]
+        r = refits.get(e.name)
+        ranking.append({
+            "effect": e.name, "description": e.description, "score": scores[i].statistic,
+            "p_value": adj[i], "p_value_raw": scores[i].p_value,
+            "refit": None if r is None else {
+                "rms": r.rms, "chi2_per_dof": (r.chi2 / (res["n"] - len(r.fit.names))) if r.chi2 is not None else None,
+                "delta_aic": r.delta_aic, "delta_bic": r.delta_bic, "lr_p_value": r.lr_p_value_adjusted,
+                "params": r.params, "stderr": r.stderr, "adequate": r.adequate,
+                "explained_share": r.explained_share,
+            },
+        })
+    verdict = _verdict(res, refits, alpha)
+    say(verdict["message"])
+    baseline = {k: res[k] for k in ("rms", "chi2_per_dof", "p_value", "adequate", "runs_p_value",
+                                     "lag1_autocorrelation", "autocorrelation_p_value", "chi2", "dof", "n")}
+    baseline["regions"] = _region_dicts(res["regions"])
+    baseline["params"] = base.params
+    baseline["with"] = [e.name for e in with_list]
+    d = Diagnosis(baseline=baseline, ranking=ranking, verdict=verdict, base_fit=base, refits=refits,
+                  regions=res["regions"])
+    d.problem, d.base_free, d.residuals = base_problem, base_free, res
+    return d
+
+
+def _fmt(v) -> str:
+    return "n/a" if v is None else f"{v:.3g}"
+
+
+def _spec(e) -> EffectSpec:
+    return EffectSpec(e.name, tuple((p.free(), p.null) for p in e.params), e.description)
+
+
+def _with_values(problem, values: dict):
+    """The problem with some parameters set (model parameters through the model, custom ones in
+    the problem's own table)."""
+    own = {k: v for k, v in values.items() if k not in problem.custom_values}
+    p = problem.with_model(problem.model.with_params(**own)) if own else problem.with_model(problem.model)
+    p.custom_values.update({k: v for k, v in values.items() if k in problem.custom_values})
+    p.custom_values.update({k: v for k, v in problem.custom_values.items() if k not in values})
+    return p
+
+
+def _refit(problem, base: FitResult, base_free, effect, base_res: dict, alpha: float) -> Refit:
+    free = list(base_free) + effect.free()
+    start = {p.name: _refit_start(p) for p in effect.params}
+    prob = _with_values(problem, start)
+    r = fit(prob, free)
+    n = base_res["n"]
+    std_known = problem.std is not None
+    chi2_b = base.chi2 if std_known else float(np.sum((base.predicted - problem.observed) ** 2))
+    chi2_e = r.chi2 if std_known else float(np.sum((r.predicted - problem.observed) ** 2))
+    k_b, k_e = len(base_free), len(free)
+    aic_b, bic_b = information_criteria(chi2_b, n, k_b, std_known)
+    aic_e, bic_e = information_criteria(chi2_e, n, k_e, std_known)
+    if std_known:
+        lr = max(chi2_b - chi2_e, 0.0)
+    else:
+        lr = max(n * np.log(max(chi2_b, 1e-300) / max(chi2_e, 1e-300)), 0.0)
+    n_eff = len(effect.params)
+    one_sided = all(p.one_sided for p in effect.params)
+    p_lr = float(stats.chi2.sf(lr, n_eff))
+    if one_sided and n_eff == 1:
+        p_lr *= 0.5  # chi-bar-squared: the null value is on the boundary
+    res = residual_analysis(prob, r.predicted, k_e, alpha)
+    excess = chi2_b - (n - k_b)
+    share = float(np.clip((chi2_b - chi2_e) / excess, 0.0, 1.0)) if std_known and excess > 0 else None
+    eff_names = effect.param_names
+    out = Refit(
+        effect=effect.name, fit=r, chi2=chi2_e if std_known else None, rms=res["rms"],
+        delta_aic=float(aic_e - aic_b), delta_bic=float(bic_e - bic_b), lr_statistic=float(lr), lr_p_value=p_lr,
+        params={k: v for k, v in r.params.items() if k in eff_names},
+        stderr={k: v for k, v in r.stderrs.items() if k in eff_names},
+        p_value_fit=res["p_value"], adequate=res["adequate"], explained_share=share,
+    )
+    out.residuals = res
+    return out
+
+
+def _verdict(base_res: dict, refits: dict, alpha: float) -> dict:
+    """Name the missing effect only when its refit improves the fit significantly after the
+    multiple-testing correction and explains most of the misfit."""
+    best = min(refits.values(), key=lambda r: (r.lr_p_value_adjusted, -r.lr_statistic)) if refits else None
+    significant = best is not None and best.lr_p_value_adjusted < alpha
+    explains = best is not None and (best.explained_share is None or best.explained_share >= MIN_EXPLAINED_SHARE)
+    if significant and explains:
+        fitted = ", ".join(f"{k} = {v:.4g} +- {best.stderr[k]:.2g}" for k, v in best.params.items())
+        if best.adequate:
+            msg = (f"missing effect: {best.effect} ({fitted}); with it the model is consistent with the noise "
+                   f"(chi2/dof {_fmt(base_res['chi2_per_dof'])} -> {_fmt(best.residuals['chi2_per_dof'])})")
+        else:
+            msg = (f"missing effect: {best.effect} ({fitted}) removes only part of the misfit "
+                   f"(chi2/dof {_fmt(base_res['chi2_per_dof'])} -> {_fmt(best.residuals['chi2_per_dof'])}); "
+                   f"diagnose again with {best.effect} added (--with {best.effect})")
+        return {"missing_effect": best.effect, "adequate_after": bool(best.adequate), "message": msg}
+    if base_res["adequate"] and not significant:
+        return {"missing_effect": None, "adequate_after": True,
+                "message": "the model is adequate: its misfit is consistent with the noise and no candidate effect "
+                           "improves it significantly"}
+    if significant:
+        msg = (f"misfit not explained by the catalogue: the best candidate ({best.effect}) improves the fit "
+               f"significantly but explains only {100 * (best.explained_share or 0):.0f}% of the excess chi2")
+    else:
+        msg = "misfit not explained by the catalogue: no candidate effect improves the fit significantly"
+    return {"missing_effect": None, "adequate_after": bool(base_res["adequate"]), "message": msg}
+
+
+def default_free(kind: str) -> list[FreeParameter]:
+    """The documented default free set of a model (see :mod:`jetcore.compare`)."""
+    from jetcore import compare
+
+    return list(compare.DEFAULT_FREE_GAS if kind == "gas_injector" else compare.DEFAULT_FREE_JET)
+
+
+# --- add the effect and watch the error fall --------------------------------------------------
+
+@dataclass
+class Improvement:
+    """Before/after of adding one effect: fits, metrics per region, and the improved model."""
+
+    effect: str
+    before: FitResult
+    after: FitResult
+    model_before: object
+    model_after: object
+    problem: object
+    metrics_before: list
+    metrics_after: list
+    diagnosis_before: dict
+    diagnosis_after: dict
+
+    def to_dict(self) -> dict:
+        def clean(res):
+            return {k: v for k, v in res.items() if k not in ("regions", "normalized_residuals")} | {
+                "regions": _region_dicts(res["regions"])}
+        return _json_safe({"effect": self.effect, "params": self.after.params, "stderr": self.after.stderrs,
+                "before": clean(self.diagnosis_before), "after": clean(self.diagnosis_after),
+                "metrics_before": self.metrics_before, "metrics_after": self.metrics_after})
+
+
+def add_effect(model, data, effect: str, *, with_effects: Sequence[str] = (), free=None, custom: Sequence = (),
+               alpha: float = ALPHA, progress: Optional[Callable[[str], None]] = None,
+               problem_kw: Optional[dict] = None) -> Improvement:
+    """Fit the model without and with ``effect`` (both with ``with_effects``) and compare them
+    region by region."""
+    from jetcore import effects as fx
+    from jetcore.metrics import breakdown
+    from jetcore.problems import problem_for
+
+    say = progress or (lambda s: None)
+    kind = data.model
+    free = list(default_free(kind) if free is None else free)
+    custom = list(custom)
+    with_list = [fx.get(kind, n, custom) for n in with_effects]
+    new = fx.get(kind, effect, custom)
+    base_free = free + [p.free() for e in with_list for p in e.params]
+    problem = problem_for(model, data, custom=custom, **(problem_kw or {}))
+    start = {p.name: _refit_start(p) for e in with_list for p in e.params if problem.value_of(p.name) == p.null}
+    if start:
+        problem = _with_values(problem, start)
+    say(f"fitting without {effect}")
+    before = fit(problem, base_free)
+    say(f"fitting with {effect}")
+    prob_with = _with_values(problem, {p.name: _refit_start(p) for p in new.params})
+    after = fit(prob_with, base_free + new.free())
+    res_b = residual_analysis(problem, before.predicted, len(base_free), alpha)
+    res_a = residual_analysis(prob_with, after.predicted, len(base_free) + len(new.params), alpha)
+    say(f"chi2/dof {_fmt(res_b['chi2_per_dof'])} -> {_fmt(res_a['chi2_per_dof'])}, "
+        f"RMS {res_b['rms']:.4g} -> {res_a['rms']:.4g}")
+
+    def regions(pred):
+        frame = problem.frame.iloc[problem.rows].copy()
+        frame["predicted"] = pred
+        return breakdown(frame)
+
+    model_before = problem.model_with(before.names, before.values)
+    model_after = prob_with.model_with(after.names, after.values)
+    return Improvement(effect, before, after, model_before, model_after, prob_with, regions(before.predicted),
+                       regions(after.predicted), res_b, res_a)
+
+
+# --- figures ----------------------------------------------------------------------------------
+
+def plot_fit_panels(problem, predictions: dict, path: str, title: str = "", residual_of: Optional[str] = None) -> str:
+    """Measurement (with its std band) and model lines per panel, normalised residuals below.
+    ``predictions``: label -> predicted array (same order as the problem's observations)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups, coords = _structure(problem, np.zeros(len(problem.observed)))
+    panels = _ordered_unique(groups)[:6]
+    fig, axes = plt.subplots(2, len(panels), figsize=(4.2 * len(panels), 6.2), squeeze=False,
+                             gridspec_kw={"height_ratios": [3, 1.4]}, sharex="col")
+    std = problem.std if problem.std is not None else np.zeros_like(problem.observed)
+    colors = ["tab:red", "tab:green", "tab:purple", "tab:orange"]
+    for j, g in enumerate(panels):
+        sel = np.where(groups == g)[0]
+        sel = sel[np.argsort(coords[sel], kind="stable")]
+        x, y, s = coords[sel], problem.observed[sel], std[sel]
+        ax, axr = axes[0, j], axes[1, j]
+        ax.fill_between(x, y - 2 * s, y + 2 * s, color="0.8", label="measured +- 2 std")
+        ax.plot(x, y, ".", color="k", ms=3, label="measured")
+        for k, (label, pred) in enumerate(predictions.items()):
+            ax.plot(x, pred[sel], "-", color=colors[k % 4], lw=1.2, label=label)
+            r = (pred[sel] - y) / np.where(s > 0, s, 1.0)
+            axr.plot(x, r, ".-", color=colors[k % 4], ms=2, lw=0.6, label=label)
+        axr.axhspan(-2, 2, color="0.9")
+        axr.axhline(0, color="k", lw=0.5)
+        ax.set_title(str(g), fontsize=10)
+        axr.set_xlabel("injection time [ms]" if "trace" not in str(g) and hasattr(problem, "pressure_bar")
+                       else "time [ms]")
+        if j == 0:
+            q = problem.quantity[sel[0]]
+            ax.set_ylabel(f"{q} [{_UNITS.get(q, '')}]")
+            axr.set_ylabel("residual / std")
+            ax.legend(fontsize=7, loc="upper left")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_diagnosis(d: Diagnosis, path: str) -> str:
+    """The base fit with the regions where it fails shaded."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    plot_fit_panels(d.problem, {"fitted base model": d.base_fit.predicted}, path,
+                    title=f"where the base model fails: chi2/dof = {_fmt(d.baseline['chi2_per_dof'])}; "
+                          f"verdict: {d.verdict['missing_effect'] or 'no effect named'}")
+    return path
+
+
+def plot_improvement(imp: Improvement, path: str) -> str:
+    """Before and after adding the effect, side by side in each panel."""
+    b = imp.diagnosis_before["chi2_per_dof"]
+    a = imp.diagnosis_after["chi2_per_dof"]
+    return plot_fit_panels(imp.problem, {"base model": imp.before.predicted, f"with {imp.effect}": imp.after.predicted},
+                           path, title=f"adding {imp.effect}: chi2/dof {_fmt(b)} -> {_fmt(a)}")
+
+
+def _json_safe(v):
+    if isinstance(v, float):
+        return v if np.isfinite(v) else None
+    if isinstance(v, (np.floating,)):
+        return _json_safe(float(v))
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    if isinstance(v, (np.bool_,)):
+        return bool(v)
+    if isinstance(v, dict):
+        return {k: _json_safe(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_json_safe(x) for x in v]
+    return v

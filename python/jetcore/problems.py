@@ -22,7 +22,7 @@ from jetcore import _core
 from jetcore.measurements import Measurements
 
 #: Tight default tolerance for fits: finite differences must see the parameters, not the steps.
-FIT_RTOL = 1e-9
+FIT_RTOL = 1e-8
 
 
 class ModelProblem:

@@ -174,7 +174,20 @@ fn jet_predict<'py>(
     assemble(py, n_sets, n_exp, &sizes, results)
 }
 
+/// Compile user terms once to report errors (unknown slot or name, syntax) as a ValueError.
+#[pyfunction]
+fn check_custom_terms(model: &str, terms: Vec<(String, String)>, param_names: Vec<String>) -> PyResult<()> {
+    let (slots, vars): (&[&str], &[&str]) = match model {
+        "gas_injector" => (&GAS_SLOTS, &GAS_VARIABLES),
+        "jet_injector" => (&JET_SLOTS, &JET_VARIABLES),
+        other => return Err(PyValueError::new_err(format!("unknown model {other:?}; allowed: gas_injector, jet_injector"))),
+    };
+    let zeros = vec![0.0; param_names.len()];
+    CustomTerms::compile(slots, vars, &terms, &param_names, &zeros).map(|_| ()).map_err(to_py_err)
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(check_custom_terms, m)?)?;
     m.add_function(wrap_pyfunction!(gas_predict, m)?)?;
     m.add_function(wrap_pyfunction!(jet_predict, m)?)?;
     Ok(())
