@@ -202,7 +202,7 @@ def fit(
     method: str = "least_squares",
     starts: int = 1,
     seed: int = 0,
-    fd_step: float = 1e-5,
+    fd_step: float = 1e-3,
     max_calls: int = 400,
     tol: float = 1e-8,
     progress: Optional[Callable[[int, float], None]] = None,

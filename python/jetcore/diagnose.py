@@ -154,7 +154,7 @@ class ScoreResult:
 
 
 def score_test(problem, base: FitResult, base_free: Sequence[FreeParameter], effect: EffectSpec,
-               fd_step: float = 1e-3) -> ScoreResult:
+               fd_step: float = 0.1) -> ScoreResult:
     """Score test of one effect at its null value, with the base parameters' directions projected
     out. Sensitivities by one-sided finite differences into the allowed side (one model call)."""
     names = [p.name for p in base_free] + [p.name for p, _ in effect.params]
@@ -166,7 +166,7 @@ def score_test(problem, base: FitResult, base_free: Sequence[FreeParameter], eff
         inward = 1.0 if p.upper > null else -1.0
         steps.append(inward * fd_step * max(p.scale, abs(null)))
     # one call: base point, base columns (for the projection at the same point), effect columns
-    base_steps = np.array([1e-5 * max(abs(v), p.scale) for v, p in zip(base.values, base_free)])
+    base_steps = np.array([1e-3 * max(abs(v), p.scale) for v, p in zip(base.values, base_free)])
     for j, p in enumerate(base_free):
         if base.values[j] + base_steps[j] > p.upper:
             base_steps[j] = -base_steps[j]
@@ -308,10 +308,10 @@ def _region_dicts(regions: Sequence[Region], limit: int = 10) -> list:
 
 
 def _refit_start(p) -> float:
-    """A start for an effect parameter's refit: a small step into its acting side (the null
-    value is often a bound, where the fit's first steps would be blocked)."""
+    """A start for an effect parameter's refit: half its typical size into its acting side (the
+    null value is often a bound, where the fit's first steps would be blocked)."""
     inward = 1.0 if p.upper > p.null else -1.0
-    return float(np.clip(p.null + inward * 0.1 * p.scale, p.lower, p.upper))
+    return float(np.clip(p.null + inward * 0.5 * p.scale, p.lower, p.upper))
 
 
 def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optional[Sequence[str]] = None,
@@ -370,6 +370,11 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
     for (name, r), pa in zip(list(refits.items()), lr_adj):
         r.lr_p_value_adjusted = pa
 
+    # Final ranking: the refitted candidates by their likelihood-ratio evidence (the nonlinear
+    # refit outranks its linear forecast), then the others by score.
+    refit_rank = sorted([i for i in order if cands[i].name in refits],
+                        key=lambda i: (refits[cands[i].name].lr_p_value_adjusted, -refits[cands[i].name].lr_statistic))
+    order = refit_rank + [i for i in order if cands[i].name not in refits]
     ranking = []
     for i in order:
         e = cands[i]
@@ -416,10 +421,18 @@ def _with_values(problem, values: dict):
 
 
 def _refit(problem, base: FitResult, base_free, effect, base_res: dict, alpha: float) -> Refit:
+    """Refit with the effect free, from two starts (the base fit's values, and the values the
+    base fit started from: the base fit may have bent its parameters to mimic the effect), each
+    with the effect at half its typical size; the better one counts."""
     free = list(base_free) + effect.free()
     start = {p.name: _refit_start(p) for p in effect.params}
     prob = _with_values(problem, start)
     r = fit(prob, free)
+    initial = dict(zip(base.names, base.initial_values)) | start
+    if any(abs(a - b) > 1e-12 * max(abs(a), 1.0) for a, b in zip(base.initial_values, base.values)):
+        alt = fit(_with_values(problem, initial), free)
+        if alt.cost < r.cost:
+            r, prob = alt, _with_values(problem, initial)
     n = base_res["n"]
     std_known = problem.std is not None
     chi2_b = base.chi2 if std_known else float(np.sum((base.predicted - problem.observed) ** 2))

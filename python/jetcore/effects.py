@@ -128,8 +128,21 @@ _JET_TEXT = {
 }
 
 
-def _scale(null: float, lower: float, upper: float) -> float:
-    """A typical magnitude for steps: a tenth of the allowed range on the acting side."""
+#: A typical (moderate) size of each built-in effect parameter: sets finite-difference steps,
+#: refit starts and the strengths the tests use. Physical judgement, not tuned: a tenth of a ms of
+#: lag, an ohm of source resistance against the 5.4 ohm coil, ten percent of flow area, ...
+TYPICAL = {
+    "lift_saturation": 0.1, "tau_eddy_ms": 0.1, "source_resistance_ohm": 1.0, "tau_off_ms": 0.1,
+    "gap_force_gain": 0.1, "xi_seat_delta": 0.05, "rail_compliance": 0.02,
+    "semi_inductance_K": 0.02, "tip_cubic_stiffness": 1e10, "bl_curvature": 0.002, "discharge_loss": 0.05,
+    "orifice_compliance": 0.005,
+}
+
+
+def _scale(null: float, lower: float, upper: float, name: str = "") -> float:
+    """A typical magnitude: :data:`TYPICAL`, else a tenth of the allowed range on the acting side."""
+    if name in TYPICAL:
+        return TYPICAL[name]
     span = (upper - null) if upper > null else (null - lower)
     if not math.isfinite(span) or span <= 0:
         span = max(abs(null), 1.0)
@@ -143,7 +156,8 @@ def _gas_catalogue() -> list[Effect]:
         if e["open_bounds"]:  # keep clear of an open bound
             w = 1e-6 * (hi - lo)
             lo, hi = lo + w, hi - w
-        p = EffectParam(e["parameter"], e["unit"], float(e["null"]), lo, hi, _scale(float(e["null"]), lo, hi))
+        p = EffectParam(e["parameter"], e["unit"], float(e["null"]), lo, hi,
+                        _scale(float(e["null"]), lo, hi, e["parameter"]))
         desc, src = _GAS_TEXT.get(e["name"], (e["term"], "spec/effects.md"))
         out.append(Effect(e["name"], "gas_injector", desc, src, (p,), e["term"]))
     return out
@@ -156,7 +170,7 @@ def _jet_catalogue() -> list[Effect]:
             lo, hi = float(s["lo"]), float(s["hi"])
             null = float(s["default"])
             by_effect.setdefault(s["effect"], []).append(
-                (EffectParam(s["name"], s["unit"], null, lo, hi, _scale(null, lo, hi)), s.get("doc", "")))
+                (EffectParam(s["name"], s["unit"], null, lo, hi, _scale(null, lo, hi, s["name"])), s.get("doc", "")))
     out = []
     for name, items in by_effect.items():
         desc, src = _JET_TEXT.get(name, (items[0][1], "spec/effects.md"))
