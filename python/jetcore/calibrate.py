@@ -15,7 +15,7 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import dataclass, field
-from typing import Callable, Optional, Protocol, Sequence
+from typing import Callable, Optional, Protocol, Sequence, Union
 
 import numpy as np
 from scipy import optimize
@@ -100,7 +100,7 @@ class _Evaluator:
         self.problem, self.names, self.w = problem, names, weights
         self.calls, self.best_cost, self.best_x = 0, np.inf, None
         self.progress = progress
-        self._cache_x, self._cache_r = None, None
+        self._cache_x, self._cache_r, self._cache_failed = None, None, False
 
     def predict(self, thetas: np.ndarray) -> np.ndarray:
         self.calls += 1
@@ -111,14 +111,21 @@ class _Evaluator:
             return self._cache_r
         pred = self.predict(x)[0]
         r = (pred - self.problem.observed) * self.w
-        if not np.all(np.isfinite(r)):
+        failed = not np.all(np.isfinite(r))
+        if failed:
             # A failed simulation: a large, finite residual keeps the optimiser away from here.
             r = np.where(np.isfinite(r), r, 1e6)
-        self._note(x, r)
+        self._note(x, r, failed)
         return r
 
-    def _note(self, x: np.ndarray, r: np.ndarray) -> None:
-        self._cache_x, self._cache_r = np.array(x, copy=True), r
+    def cached(self, x: np.ndarray) -> Optional[np.ndarray]:
+        """The residuals of the last evaluated point if it is ``x`` and the model succeeded there."""
+        if self._cache_x is not None and not self._cache_failed and np.array_equal(x, self._cache_x):
+            return self._cache_r
+        return None
+
+    def _note(self, x: np.ndarray, r: np.ndarray, failed: bool = False) -> None:
+        self._cache_x, self._cache_r, self._cache_failed = np.array(x, copy=True), r, failed
         cost = 0.5 * float(r @ r)
         if cost < self.best_cost:
             self.best_cost, self.best_x = cost, np.array(x, copy=True)
@@ -137,7 +144,9 @@ def _weights(problem: Problem) -> np.ndarray:
 
 def fd_jacobian(ev: _Evaluator, x: np.ndarray, free: Sequence[FreeParameter], fd_step: float) -> np.ndarray:
     """Forward-difference Jacobian of the weighted residuals, all columns in one model call.
-    Steps go inwards at an upper bound."""
+    Steps go inwards at an upper bound. The base point is taken from the evaluator's last
+    evaluation when that was ``x`` (least squares asks for the Jacobian where it has just
+    evaluated the residuals; the model is deterministic, so this is the same number)."""
     n = len(x)
     steps = np.array([fd_step * max(abs(xi), p.scale) for xi, p in zip(x, free)])
     for j, p in enumerate(free):
@@ -145,8 +154,14 @@ def fd_jacobian(ev: _Evaluator, x: np.ndarray, free: Sequence[FreeParameter], fd
             steps[j] = -steps[j]
     thetas = np.repeat(x[None, :], n + 1, axis=0)
     thetas[1:][np.arange(n), np.arange(n)] += steps
-    pred = ev.predict(thetas)
+    base = ev.cached(x)
+    if base is None:
+        pred = ev.predict(thetas)
+    else:
+        pred = np.vstack([np.full(len(base), np.nan), ev.predict(thetas[1:])])
     r = (pred - ev.problem.observed[None, :]) * ev.w[None, :]
+    if base is not None:
+        r[0] = base
     if not np.all(np.isfinite(r[0])):
         raise RuntimeError("the model failed at the current parameters")
     ev._note(x, r[0])
@@ -202,10 +217,11 @@ def fit(
     method: str = "least_squares",
     starts: int = 1,
     seed: int = 0,
-    fd_step: float = 1e-3,
+    fd_step: Union[float, Sequence[float]] = 1e-3,
     max_calls: int = 400,
     tol: float = 1e-8,
     progress: Optional[Callable[[int, float], None]] = None,
+    start_spread: Optional[float] = None,
 ) -> FitResult:
     """Fit the ``free`` parameters of ``problem``.
 
@@ -215,6 +231,17 @@ def fit(
     (seeded); the best is returned and all are listed in ``starts``. ``tol``: the relative
     change of cost and parameters at which least squares stops (1e-8 resolves chi^2 far below
     what any test on it needs). Ctrl-C returns the best point so far with ``interrupted=True``.
+
+    ``fd_step`` may be a decreasing sequence of relative steps: least squares then runs once per
+    step, each pass starting where the previous one stopped (the coarse passes stop at a relative
+    change of ``COARSE_TOL``), and the last step gives the Jacobian of the reported uncertainty.
+    A piecewise-smooth model (the gas chart's bounce zone jumps by ~1e-3 mg when a bounce
+    appears or vanishes) has a rugged cost at small scales: a coarse step follows the smoothed
+    valley, the fine step then settles in it. ``start_spread``: None draws the extra starts
+    uniformly inside the bounds; a number s draws them as x0 + s * scale * U(-1, 1), clipped to
+    the bounds (restarts near the initial guess, for a landscape with many nearby minima).
+    Nelder-Mead minimises eq. 22 as the paper wrote it, the sum of |predicted - measured| in the
+    data's unit (unweighted), and uses only the last step (for the uncertainty).
     """
     free = list(free)
     if not free:
@@ -226,6 +253,9 @@ def fit(
         raise ValueError(f"unknown fit method {method!r}; allowed: 'least_squares', 'nelder-mead'")
     if not isinstance(starts, int) or starts < 1:
         raise ValueError(f"starts = {starts!r} must be an integer >= 1")
+    fd_steps = _fd_steps(fd_step)
+    if start_spread is not None and not (np.isfinite(start_spread) and start_spread > 0):
+        raise ValueError(f"start_spread = {start_spread!r} must be a number > 0 (or None)")
     lo = np.array([p.lower for p in free], dtype=float)
     hi = np.array([p.upper for p in free], dtype=float)
     x0 = np.asarray(problem.initial(names), dtype=float)
@@ -237,12 +267,11 @@ def fit(
     t_start = time.perf_counter()
     initial_pred = ev.predict(x0)[0]
     rng = np.random.default_rng(seed)
-    start_points = [x0] + [lo + (hi - lo) * rng.random(len(free)) if np.all(np.isfinite(hi - lo)) else x0
-                           for _ in range(starts - 1)]
+    start_points = [x0] + [_start_point(x0, free, lo, hi, rng, start_spread) for _ in range(starts - 1)]
     runs, interrupted = [], False
     try:
         for xs in start_points:
-            runs.append(_one_start(ev, free, xs, lo, hi, method, fd_step, max_calls, tol))
+            runs.append(_one_start(ev, free, xs, lo, hi, method, fd_steps, max_calls, tol))
     except KeyboardInterrupt:
         interrupted = True
     if interrupted and ev.best_x is None:
@@ -252,7 +281,7 @@ def fit(
         x_best, success, message = best["x"], best["success"], best["message"]
     else:
         x_best, success, message = ev.best_x, False, "interrupted: best point so far"
-    jac = fd_jacobian(ev, x_best, free, fd_step)
+    jac = fd_jacobian(ev, x_best, free, fd_steps[-1])
     r = ev.residuals(x_best)
     pred = r / w + problem.observed
     stderr, corr, flagged, sv = uncertainty(jac, r, names, problem.std is not None, len(r))
@@ -266,30 +295,66 @@ def fit(
     )
 
 
-def _one_start(ev, free, x0, lo, hi, method, fd_step, max_calls, tol) -> dict:
+#: Relative change of cost and parameters at which a coarse-step pass of least squares stops
+#: (it only has to bring the fine pass into the right valley).
+COARSE_TOL = 1e-3
+
+
+def _fd_steps(fd_step) -> list[float]:
+    steps = [float(fd_step)] if np.isscalar(fd_step) else [float(s) for s in fd_step]
+    if not steps or any(not (np.isfinite(s) and 0 < s < 1) for s in steps):
+        raise ValueError(f"fd_step = {fd_step!r}: relative steps must be in (0, 1)")
+    return steps
+
+
+def _start_point(x0, free, lo, hi, rng, spread) -> np.ndarray:
+    if spread is None:
+        if not np.all(np.isfinite(hi - lo)):
+            raise ValueError("random starts inside the bounds need finite bounds; give start_spread")
+        return lo + (hi - lo) * rng.random(len(free))
+    scale = np.array([p.scale for p in free])
+    return np.clip(x0 + spread * scale * rng.uniform(-1.0, 1.0, len(free)), lo, hi)
+
+
+def _one_start(ev, free, x0, lo, hi, method, fd_steps, max_calls, tol) -> dict:
     if method == "least_squares":
-        jac_cache = {}
-
-        def jac(x):
-            key = x.tobytes()
-            if key not in jac_cache:
-                jac_cache.clear()
-                jac_cache[key] = fd_jacobian(ev, x, free, fd_step)
-            return jac_cache[key]
-
         scale = np.array([p.scale for p in free])
-        res = optimize.least_squares(ev.residuals, x0, jac=jac, bounds=(lo, hi), x_scale=scale,
-                                     method="trf", max_nfev=max_calls, xtol=tol, ftol=tol, gtol=tol)
+        x = np.asarray(x0, dtype=float)
+        for k, step in enumerate(fd_steps):
+            jac_cache = {}
+
+            def jac(x, step=step, jac_cache=jac_cache):
+                key = x.tobytes()
+                if key not in jac_cache:
+                    jac_cache.clear()
+                    jac_cache[key] = fd_jacobian(ev, x, free, step)
+                return jac_cache[key]
+
+            t = tol if k == len(fd_steps) - 1 else max(tol, COARSE_TOL)
+            res = optimize.least_squares(ev.residuals, x, jac=jac, bounds=(lo, hi), x_scale=scale,
+                                         method="trf", max_nfev=max_calls, xtol=t, ftol=t, gtol=t)
+            x = res.x
         return {"x": res.x, "cost": float(res.cost), "success": bool(res.success), "message": res.message}
 
-    def abs_error(x):
-        r = ev.residuals(np.clip(x, lo, hi))
-        return float(np.sum(np.abs(r)))
+    # The simplex works on x / scale, so that its first steps (5 % of each coordinate, or 5 % of
+    # the scale for a zero one; inwards at a bound) are sized like the parameters, whatever their
+    # unit: scipy's own rule steps a zero coordinate by 0.00025 in the parameter's unit.
+    scale = np.array([p.scale for p in free])
 
-    res = optimize.minimize(abs_error, x0, method="Nelder-Mead", bounds=list(zip(lo, hi)),
-                            options={"maxfev": max_calls, "xatol": tol, "fatol": tol})
-    r = ev.residuals(np.clip(res.x, lo, hi))
-    return {"x": np.clip(res.x, lo, hi), "cost": 0.5 * float(r @ r), "success": bool(res.success), "message": str(res.message)}
+    def abs_error(u):
+        # Paper 001 eq. 22: E = sum |m_exp - m_calc|, in the data's unit (not std-weighted).
+        r = ev.residuals(np.clip(u * scale, lo, hi))
+        return float(np.sum(np.abs(r / ev.w)))
+
+    u0 = np.asarray(x0, dtype=float) / scale
+    d = np.where(u0 != 0, 0.05 * np.abs(u0), 0.05)
+    d = np.where(u0 + d > hi / scale, -d, d)
+    simplex = np.clip(np.vstack([u0, u0 + np.diag(d)]), lo / scale, hi / scale)
+    res = optimize.minimize(abs_error, u0, method="Nelder-Mead", bounds=list(zip(lo / scale, hi / scale)),
+                            options={"maxfev": max_calls, "xatol": tol, "fatol": tol, "initial_simplex": simplex})
+    x = np.clip(res.x * scale, lo, hi)
+    r = ev.residuals(x)
+    return {"x": x, "cost": 0.5 * float(r @ r), "success": bool(res.success), "message": str(res.message)}
 
 
 def print_progress(every: int = 1):

@@ -47,7 +47,47 @@ def bouncing_ball_stage(out_dir: str, show_progress: bool) -> None:
     _progress(f"wrote {path}", show_progress)
 
 
+def diagnosis_stage(out_dir: str, show_progress: bool, dataset: str = "gas_eddy_lag") -> None:
+    """The reason jetcore exists: on bench data with a hidden effect, fit the base model, show
+    where it fails, rank the candidate effects, add the winner and watch the error fall."""
+    from jetcore.datasets import BUNDLED, bundled
+    from jetcore.diagnose import add_effect, diagnose, plot_diagnosis, plot_improvement
+    from jetcore.gas import GasInjector
+
+    data = bundled(dataset)
+    say = (lambda s: _progress(s, True)) if show_progress else None
+    _progress(f"diagnosis of the bundled dataset {dataset!r} ({len(data)} rows, "
+              f"{len(data.experiments())} injections at 8/9/10 bar, std 0.05 mg)", show_progress)
+    model = GasInjector.paper()
+    d = diagnose(model, data, progress=say)
+    b = d.baseline
+    print(f"\nDiagnosis of {dataset}: the paper's model fitted to the chart")
+    print(f"  base fit: RMS {b['rms']:.3f} mg, chi2/dof {b['chi2_per_dof']:.2f} (p = {b['p_value']:.2g}): "
+          f"{'consistent with noise' if b['adequate'] else 'fails beyond the measurement noise'}")
+    for r in b["regions"][:4]:
+        print(f"  where it fails: {r['description']}")
+    print("  candidate effects, best first:")
+    for r in d.ranking[:4]:
+        ref = r["refit"]
+        tail = f" -> refit chi2/dof {ref['chi2_per_dof']:.2f}" if ref else ""
+        print(f"    {r['effect']:<24} score test p = {r['p_value']:.2g}{tail}")
+    print(f"  verdict: {d.verdict['message']}")
+    plot_diagnosis(d, os.path.join(out_dir, "diagnosis_base_fit.png"))
+    winner = d.verdict["missing_effect"]
+    if winner:
+        imp = add_effect(model, data, winner, progress=say)
+        a = imp.diagnosis_after
+        print(f"\nAdding {winner}: chi2/dof {b['chi2_per_dof']:.2f} -> {a['chi2_per_dof']:.2f}, "
+              f"RMS {b['rms']:.3f} -> {a['rms']:.3f} mg; truth of this dataset: {BUNDLED[dataset][1]}")
+        for mb, ma in list(zip(imp.metrics_before, imp.metrics_after))[:6]:
+            print(f"    {mb['label']:<58} RMS {mb['rms']:.3f} -> {ma['rms']:.3f}")
+        path = plot_improvement(imp, os.path.join(out_dir, "diagnosis_error_falls.png"))
+        _progress(f"wrote {path}", show_progress)
+
+
 def run(out_dir: str = "jetcore-demo", show_progress: bool = True) -> int:
     os.makedirs(out_dir, exist_ok=True)
     bouncing_ball_stage(out_dir, show_progress)
+    diagnosis_stage(out_dir, show_progress)
+    _progress(f"figures are in {os.path.abspath(out_dir)}", show_progress)
     return 0

@@ -204,7 +204,10 @@ class JetProblem(ModelProblem):
         self.experiment = f["experiment"].to_numpy()[self.rows]
 
     def _model_value(self, name):
-        return self.model.params[name]
+        params = self.model.params
+        if name not in params:
+            raise ValueError(f"unknown jet-injector parameter {name!r}; known: {', '.join(params)}")
+        return params[name]
 
     def _run(self, models, customs):
         return _core.jet_predict([m.params for m in models], self.experiments, friction=self.friction,

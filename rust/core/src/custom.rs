@@ -92,36 +92,57 @@ impl CustomTerms {
         self
     }
 
-    /// Slot values (additive slots summed, factor slots multiplied) for the model variables.
+    /// The variable vector: the model's variables, then the user's parameters.
     #[inline]
-    fn eval(&self, model_vars: &[f64], factor_slot: usize) -> [f64; 4] {
+    fn vars(&self, model_vars: &[f64]) -> [f64; MAX_VARS] {
         let mut buf = [0.0f64; MAX_VARS];
         buf[..self.n_model_vars].copy_from_slice(&model_vars[..self.n_model_vars]);
         buf[self.n_model_vars..self.n_model_vars + self.params.len()].copy_from_slice(&self.params);
-        let vars = &buf[..self.n_model_vars + self.params.len()];
-        let mut out = [0.0; 4];
-        out[factor_slot] = 1.0;
+        buf
+    }
+
+    /// The value of one slot: its terms summed (forces, voltages) or multiplied (factors).
+    #[inline]
+    fn slot(&self, vars: &[f64; MAX_VARS], slot: usize, factor: bool) -> f64 {
+        let vars = &vars[..self.n_model_vars + self.params.len()];
+        let mut out = if factor { 1.0 } else { 0.0 };
         for (k, e) in &self.terms {
-            let v = e.eval(vars);
-            if *k == factor_slot {
-                out[*k] *= v;
-            } else {
-                out[*k] += v;
+            if *k == slot {
+                let v = e.eval(vars);
+                if factor {
+                    out *= v
+                } else {
+                    out += v
+                }
             }
         }
         out
     }
+
+    fn has(&self, slot: usize) -> bool {
+        self.terms.iter().any(|(k, _)| *k == slot)
+    }
 }
 
+// Each slot evaluates only its own terms: the model asks for every slot on every step.
 impl GasExtraTerms for CustomTerms {
     fn needle_force(&self, t: f64, y: &State<6>, inputs: &GasInputs) -> f64 {
-        self.eval(&self.gas_vars(t, y, inputs), 2)[0]
+        if !self.has(0) {
+            return 0.0;
+        }
+        self.slot(&self.vars(&self.gas_vars(t, y, inputs)), 0, false)
     }
     fn coil_voltage(&self, t: f64, y: &State<6>, inputs: &GasInputs) -> f64 {
-        self.eval(&self.gas_vars(t, y, inputs), 2)[1]
+        if !self.has(1) {
+            return 0.0;
+        }
+        self.slot(&self.vars(&self.gas_vars(t, y, inputs)), 1, false)
     }
     fn flow_area_factor(&self, t: f64, y: &State<6>, inputs: &GasInputs) -> f64 {
-        self.eval(&self.gas_vars(t, y, inputs), 2)[2]
+        if !self.has(2) {
+            return 1.0;
+        }
+        self.slot(&self.vars(&self.gas_vars(t, y, inputs)), 2, true)
     }
 }
 
@@ -143,7 +164,7 @@ impl CustomTerms {
 
 impl JetExtraTerms for CustomTerms {
     fn terms(&self, t: f64, x: &JetVars, drive_voltage: f64) -> ExtraTerms {
-        let vars = [
+        let vars = self.vars(&[
             t * 1e3,
             x.current_a,
             x.coil_pos_m * 1e3,
@@ -153,9 +174,13 @@ impl JetExtraTerms for CustomTerms {
             x.pressure_pa * 1e-6,
             (x.coil_pos_m - x.tip_pos_m) * 1e3,
             drive_voltage,
-        ];
-        let s = self.eval(&vars, 3);
-        ExtraTerms { piston_force_n: s[0], coil_force_n: s[1], coil_voltage_v: s[2], flow_area_factor: s[3] }
+        ]);
+        ExtraTerms {
+            piston_force_n: self.slot(&vars, 0, false),
+            coil_force_n: self.slot(&vars, 1, false),
+            coil_voltage_v: self.slot(&vars, 2, false),
+            flow_area_factor: self.slot(&vars, 3, true),
+        }
     }
 }
 

@@ -1,0 +1,81 @@
+"""Hit rates of the diagnosis on generated data (issue 6), over many seeds. Not a test: it takes
+minutes. Prints, per hidden effect, how often the true effect ranks first, how often the verdict
+names it, and how often the model with it is then consistent with the noise; and, on data
+without a hidden effect, how often an effect is (wrongly) claimed.
+
+    python benchmarks/diagnosis_hit_rates.py [--seeds N] [--model gas_injector|jet_injector|both]
+
+The data are those of tests/test_diagnose.py (gas charts at 9 and 10 bar every 0.1 ms with
+std 0.05 mg; jet coil and piston traces every 0.5 ms with std 0.02 mm), the strengths are the
+effects' typical sizes (jetcore.effects.TYPICAL) times 1.5 for the gas, as in the tests.
+"""
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+from jetcore.datasets import hidden_effect_table
+from jetcore.diagnose import diagnose
+from jetcore.gas import GasInjector
+from jetcore.jet import JetInjector
+
+GAS_TIMES = np.round(np.arange(1.0, 6.0 + 1e-9, 0.1), 10)
+GAS = {
+    "eddy_current_lag": {"tau_eddy_ms": 0.15},
+    "current_decay": {"tau_off_ms": 0.15},
+    "lift_saturated_flow": {"lift_saturation": 0.15},
+    "rail_pressure_drop": {"rail_compliance": 0.05},
+    "supply_droop": {"source_resistance_ohm": 2.0},
+    "gap_dependent_force": {"gap_force_gain": 0.2},
+    "asymmetric_restitution": {"xi_seat_delta": -0.15},
+    None: {},
+}
+JET = {
+    "nonlinear_tip_stiffness": {"tip_cubic_stiffness": 2e10},
+    "semi_inductance": {"semi_inductance_K": 0.05},
+    "bl_variation": {"bl_curvature": 0.004},
+    "orifice_discharge": {"discharge_loss": 0.1},
+    "orifice_distension": {"orifice_compliance": 0.01},
+    "eddy_current_lag": {"tau_eddy_ms": 0.3},
+    None: {},
+}
+
+
+def rates(kind, table, model, seeds, kw):
+    print(f"\n{kind}: {seeds} seeds per row")
+    print(f"  {'hidden effect':<26} {'ranked first':>13} {'named':>7} {'adequate after':>15} {'seconds/run':>12}")
+    for effect, hidden in table.items():
+        first = named = adequate = 0
+        t0 = time.perf_counter()
+        for s in range(seeds):
+            data = hidden_effect_table(kind, hidden, seed=1000 + s, **kw)
+            d = diagnose(model, data, top=3 if effect else 1)
+            first += d.ranking[0]["effect"] == effect
+            named += d.verdict["missing_effect"] == effect
+            adequate += bool(d.verdict["adequate_after"])
+        dt = (time.perf_counter() - t0) / seeds
+        label = effect or "(none: false claims)"
+        if effect is None:
+            named = seeds - named  # runs that claimed nothing
+            print(f"  {label:<26} {'-':>13} {f'{seeds - named}/{seeds}':>7} {f'{adequate}/{seeds}':>15} {dt:12.1f}")
+        else:
+            print(f"  {label:<26} {f'{first}/{seeds}':>13} {f'{named}/{seeds}':>7} {f'{adequate}/{seeds}':>15} {dt:12.1f}")
+        sys.stdout.flush()
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--model", choices=["gas_injector", "jet_injector", "both"], default="both")
+    a = ap.parse_args()
+    if a.model in ("jet_injector", "both"):
+        rates("jet_injector", JET, JetInjector.default(), a.seeds, {})
+    if a.model in ("gas_injector", "both"):
+        rates("gas_injector", GAS, GasInjector.paper(), a.seeds,
+              {"pressures_bar": (9.0, 10.0), "injection_times_ms": GAS_TIMES})
+
+
+if __name__ == "__main__":
+    main()
