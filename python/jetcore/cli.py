@@ -104,6 +104,10 @@ def _add_demo(sub) -> None:
 COMMANDS: list[tuple[str, str]] = [
     ("jetcore.cli", "_add_demo"),
     ("jetcore.cli", "_add_ball"),
+    ("jetcore.cli_models", "add_chart"),
+    ("jetcore.cli_models", "add_jet"),
+    ("jetcore.cli_data", "add_compare"),
+    ("jetcore.cli_data", "add_fit"),
     ("jetcore.cli_diagnose", "add_diagnose"),
     ("jetcore.cli_diagnose", "add_improve"),
 ]

@@ -4,7 +4,6 @@ add it and watch the error fall."""
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 from jetcore.cli import EXIT_OK, _emit
@@ -28,54 +27,16 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 def _setup(a):
     from jetcore import effects as fx
+    from jetcore.cli_data import load_model
+    from jetcore.compare import parse_free
     from jetcore.measurements import load
 
     data = load(a.data)
-    model = _model(data.model, a.params)
+    model = load_model(a.params, data.model)
     custom = fx.load_custom(a.custom, data.model) if a.custom else []
-    free = _free(data.model, a.free) if a.free else None
+    free = [parse_free(s, data.model, custom) for s in a.free] if a.free else None
     say = None if a.quiet else (lambda s: sys.stderr.write(f"  {s}\n"))
     return data, model, custom, free, say
-
-
-def _model(kind: str, params_path: str | None):
-    from jetcore.gas import GasInjector
-    from jetcore.jet import JetInjector
-
-    cls = GasInjector if kind == "gas_injector" else JetInjector
-    if not params_path:
-        return cls.paper() if kind == "gas_injector" else cls.default()
-    with open(params_path, encoding="utf-8") as fh:
-        try:
-            d = json.load(fh)
-        except json.JSONDecodeError as e:
-            raise ValueError(f"{params_path}:{e.lineno}: not valid JSON: {e.msg}") from None
-    return cls.from_dict(d.get("model", d) if isinstance(d, dict) else d)
-
-
-def _free(kind: str, specs: list[str]):
-    """``NAME`` (bounds from the default set or the effect catalogue) or ``NAME=LO:HI``."""
-    from jetcore import effects as fx
-    from jetcore.calibrate import FreeParameter
-    from jetcore.diagnose import default_free
-
-    known = {f.name: f for f in default_free(kind)}
-    known.update({p.name: p.free() for e in fx.catalogue(kind) for p in e.params})
-    out = []
-    for s in specs:
-        name, _, rng = s.partition("=")
-        if rng:
-            try:
-                lo, hi = (float(v) for v in rng.split(":"))
-            except ValueError:
-                raise ValueError(f"--free {s}: bounds must be LO:HI numbers") from None
-            scale = known[name].scale if name in known else max(abs(hi - lo) * 0.01, 1e-12)
-            out.append(FreeParameter(name, lo, hi, scale))
-        elif name in known:
-            out.append(known[name])
-        else:
-            raise ValueError(f"--free {name}: no default bounds known; give them as {name}=LO:HI")
-    return out
 
 
 def _cmd_diagnose(a) -> int:
@@ -118,9 +79,9 @@ def _cmd_improve(a) -> int:
     if a.plot:
         plot_improvement(imp, a.plot)
     if a.out:
-        with open(a.out, "w", encoding="utf-8") as fh:
-            json.dump({"model": imp.model_after.to_dict(), "effect": imp.effect, "params": imp.after.params}, fh,
-                      indent=1, default=float)
+        from jetcore.cli_data import save_model
+
+        save_model(imp.model_after, a.out)
     out = imp.to_dict()
 
     def text(o: dict) -> str:

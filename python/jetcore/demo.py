@@ -87,7 +87,11 @@ def diagnosis_stage(out_dir: str, show_progress: bool, dataset: str = "gas_eddy_
 
 def run(out_dir: str = "jetcore-demo", show_progress: bool = True) -> int:
     os.makedirs(out_dir, exist_ok=True)
+    from jetcore.cli_models import charts_stage, jet_stage
+
     bouncing_ball_stage(out_dir, show_progress)
+    charts_stage(out_dir, show_progress)
+    jet_stage(out_dir, show_progress)
     diagnosis_stage(out_dir, show_progress)
     _progress(f"figures are in {os.path.abspath(out_dir)}", show_progress)
     return 0

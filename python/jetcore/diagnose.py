@@ -27,6 +27,13 @@ from jetcore.calibrate import FitResult, FreeParameter, fit
 
 #: Significance level of every test in a diagnosis (after the multiple-testing correction).
 ALPHA = 0.01
+#: Budget of least-squares iterations (function evaluations) of each fit in a diagnosis: a
+#: start that wanders in the bounce zone's rugged landscape is cut off (the other start of a
+#: refit, or the verdict's caution, covers it) instead of costing minutes.
+FIT_BUDGET = 40
+#: Relative cost change at which a diagnosis fit stops: chi^2 to ~1e-4 of itself, far below the
+#: chi^2 differences (several units) that any of its tests turns on.
+FIT_TOL = 1e-4
 #: A named effect must explain at least this share of the excess chi^2 (chi^2 - dof) of the base
 #: fit; below it the misfit is "not explained by the catalogue" even when the improvement is
 #: statistically significant (a catalogue term then only soaks up part of a foreign mechanism).
@@ -350,7 +357,7 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
         problem = _with_values(problem, start)
 
     say(f"fitting the base model ({len(base_free)} free parameters) to {len(problem.observed)} observations")
-    base = fit(problem, base_free)
+    base = fit(problem, base_free, max_calls=FIT_BUDGET, tol=FIT_TOL)
     res = residual_analysis(problem, base.predicted, len(base_free), alpha)
     say(f"base fit: chi2/dof = {_fmt(res['chi2_per_dof'])}, p = {_fmt(res['p_value'])}, "
         f"{'consistent with noise' if res['adequate'] else 'misfit beyond the noise'}")
@@ -427,10 +434,13 @@ def _refit(problem, base: FitResult, base_free, effect, base_res: dict, alpha: f
     free = list(base_free) + effect.free()
     start = {p.name: _refit_start(p) for p in effect.params}
     prob = _with_values(problem, start)
-    r = fit(prob, free)
+    r = fit(prob, free, max_calls=FIT_BUDGET, tol=FIT_TOL)
     initial = dict(zip(base.names, base.initial_values)) | start
-    if any(abs(a - b) > 1e-12 * max(abs(a), 1.0) for a, b in zip(base.initial_values, base.values)):
-        alt = fit(_with_values(problem, initial), free)
+    first_adequate = chi2_test(r.chi2, len(r.predicted) - len(free)) is not None and \
+        chi2_test(r.chi2, len(r.predicted) - len(free)) >= alpha
+    moved = any(abs(a - b) > 1e-12 * max(abs(a), 1.0) for a, b in zip(base.initial_values, base.values))
+    if moved and not first_adequate:
+        alt = fit(_with_values(problem, initial), free, max_calls=FIT_BUDGET, tol=FIT_TOL)
         if alt.cost < r.cost:
             r, prob = alt, _with_values(problem, initial)
     n = base_res["n"]
@@ -493,10 +503,10 @@ def _verdict(base_res: dict, refits: dict, alpha: float) -> dict:
 
 
 def default_free(kind: str) -> list[FreeParameter]:
-    """The documented default free set of a model (see :mod:`jetcore.compare`)."""
+    """The documented default free set of a model (:func:`jetcore.compare.default_free`)."""
     from jetcore import compare
 
-    return list(compare.DEFAULT_FREE_GAS if kind == "gas_injector" else compare.DEFAULT_FREE_JET)
+    return compare.default_free(kind)
 
 
 # --- add the effect and watch the error fall --------------------------------------------------
@@ -546,10 +556,10 @@ def add_effect(model, data, effect: str, *, with_effects: Sequence[str] = (), fr
     if start:
         problem = _with_values(problem, start)
     say(f"fitting without {effect}")
-    before = fit(problem, base_free)
+    before = fit(problem, base_free, max_calls=FIT_BUDGET, tol=FIT_TOL)
     say(f"fitting with {effect}")
     prob_with = _with_values(problem, {p.name: _refit_start(p) for p in new.params})
-    after = fit(prob_with, base_free + new.free())
+    after = fit(prob_with, base_free + new.free(), max_calls=FIT_BUDGET, tol=FIT_TOL)
     res_b = residual_analysis(problem, before.predicted, len(base_free), alpha)
     res_a = residual_analysis(prob_with, after.predicted, len(base_free) + len(new.params), alpha)
     say(f"chi2/dof {_fmt(res_b['chi2_per_dof'])} -> {_fmt(res_a['chi2_per_dof'])}, "
