@@ -156,3 +156,13 @@ def test_statistics_are_calibrated_on_white_noise():
     z = np.sin(np.linspace(0, 6, 300)) + 0.3 * rng.normal(size=300)
     assert runs_test(z, groups) < 1e-6
     assert holm([0.01, 0.04, 0.03]) == pytest.approx([0.03, 0.06, 0.06])
+
+
+def test_bundled_datasets_ship_with_the_package_and_match_their_recorded_truth():
+    from jetcore.datasets import BUNDLED, bundled
+
+    for name, (kind, hidden, kw) in BUNDLED.items():
+        data = bundled(name)
+        assert data.model == kind
+        again = hidden_effect_table(kind, hidden, **kw)
+        np.testing.assert_allclose(data.frame["value"].to_numpy(), again.frame["value"].to_numpy(), rtol=0, atol=1e-9)

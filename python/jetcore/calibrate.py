@@ -101,6 +101,7 @@ class _Evaluator:
         self.calls, self.best_cost, self.best_x = 0, np.inf, None
         self.progress = progress
         self._cache_x, self._cache_r, self._cache_failed = None, None, False
+        self._best_r = None
 
     def predict(self, thetas: np.ndarray) -> np.ndarray:
         self.calls += 1
@@ -109,6 +110,8 @@ class _Evaluator:
     def residuals(self, x: np.ndarray) -> np.ndarray:
         if self._cache_x is not None and np.array_equal(x, self._cache_x):
             return self._cache_r
+        if self.best_x is not None and np.array_equal(x, self.best_x):
+            return self._best_r
         pred = self.predict(x)[0]
         r = (pred - self.problem.observed) * self.w
         failed = not np.all(np.isfinite(r))
@@ -118,17 +121,28 @@ class _Evaluator:
         self._note(x, r, failed)
         return r
 
+    def start(self, x: np.ndarray) -> np.ndarray:
+        """The raw predictions at the starting point; its residuals are kept for the optimiser."""
+        pred = self.predict(x)[0]
+        r = (pred - self.problem.observed) * self.w
+        failed = not np.all(np.isfinite(r))
+        self._note(x, np.where(np.isfinite(r), r, 1e6) if failed else r, failed)
+        return pred
+
     def cached(self, x: np.ndarray) -> Optional[np.ndarray]:
-        """The residuals of the last evaluated point if it is ``x`` and the model succeeded there."""
+        """The residuals at ``x`` if it is the last evaluated point or the best one so far (where
+        the model succeeded): the model is deterministic, so they need no new run."""
         if self._cache_x is not None and not self._cache_failed and np.array_equal(x, self._cache_x):
             return self._cache_r
+        if self.best_x is not None and np.array_equal(x, self.best_x):
+            return self._best_r
         return None
 
     def _note(self, x: np.ndarray, r: np.ndarray, failed: bool = False) -> None:
         self._cache_x, self._cache_r, self._cache_failed = np.array(x, copy=True), r, failed
         cost = 0.5 * float(r @ r)
-        if cost < self.best_cost:
-            self.best_cost, self.best_x = cost, np.array(x, copy=True)
+        if cost < self.best_cost and not failed:
+            self.best_cost, self.best_x, self._best_r = cost, np.array(x, copy=True), r
         if self.progress:
             self.progress(self.calls, cost)
 
@@ -265,7 +279,7 @@ def fit(
     w = _weights(problem)
     ev = _Evaluator(problem, names, w, progress)
     t_start = time.perf_counter()
-    initial_pred = ev.predict(x0)[0]
+    initial_pred = ev.start(x0)
     rng = np.random.default_rng(seed)
     start_points = [x0] + [_start_point(x0, free, lo, hi, rng, start_spread) for _ in range(starts - 1)]
     runs, interrupted = [], False
