@@ -5,7 +5,8 @@ Data: the paper set's chart at 9 bar, 1.00-6.00 ms every 0.05 ms (the paper's ca
 plus Gaussian noise of 0.05 mg (seeded). Start: every free parameter 2 % off the truth (signs
 seeded), as a fit starting from a nearby published set is. Each run is a different seed (noise
 and start), so the median covers the fit's own variation as well as the machine's. Reported per
-run: wall time of ``calibrate_model`` (fit, uncertainty, metrics before and after), model calls
+run: wall time of ``calibrate_model`` (fit, uncertainty, metrics before and after) and its CPU
+time over all threads (a load-independent measure of the work), model calls
 (one call = one parallel Rust evaluation of one or more parameter sets), chi^2/dof after the fit.
 
 Run: ``python benchmarks/calibration.py [--runs N]``.
@@ -38,10 +39,10 @@ def one_run(seed: int) -> dict:
     signs = np.random.default_rng(1000 + seed).choice([-1.0, 1.0], len(names))
     values = truth.dimensionless()
     start = truth.with_params(**{n: values[n] * (1 + START_OFFSET * s) for n, s in zip(names, signs)})
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     report = calibrate_model(start, data)
-    seconds = time.perf_counter() - t0
-    return {"seconds": seconds, "calls": report.result.n_model_calls,
+    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return {"seconds": seconds, "cpu": cpu, "calls": report.result.n_model_calls,
             "chi2_before": report.metrics_before["chi2_per_dof"], "chi2_after": report.metrics_after["chi2_per_dof"],
             "rms_after": report.metrics_after["rms"]}
 
@@ -75,12 +76,16 @@ def main() -> None:
     for seed in range(args.runs):
         r = one_run(seed)
         runs.append(r)
-        print(f"  seed {seed}: {r['seconds']:.3f} s, {r['calls']} model calls, chi2/dof "
+        print(f"  seed {seed}: {r['seconds']:.3f} s (CPU {r['cpu']:.3f} s), {r['calls']} model calls, chi2/dof "
               f"{r['chi2_before']:.1f} -> {r['chi2_after']:.3f}, RMS {r['rms_after']:.4f} mg")
     median = statistics.median(r["seconds"] for r in runs)
     calls = statistics.median(r["calls"] for r in runs)
+    cpu = statistics.median(r["cpu"] for r in runs)
     verdict = "meets" if median < GOAL_S else "misses"
-    print(f"median {median:.3f} s over {len(runs)} calibrations ({calls:g} model calls); goal {GOAL_S:g} s: {verdict} it")
+    print(f"median {median:.3f} s wall, {cpu:.3f} s CPU (all threads) over {len(runs)} calibrations "
+          f"({calls:g} model calls); goal {GOAL_S:g} s wall: {verdict} it")
+    if os.getloadavg()[0] > 1.5:
+        print("note: the machine is busy (load average above 1.5 on 2 cores): wall times are inflated")
 
 
 if __name__ == "__main__":

@@ -57,8 +57,7 @@ def rates(kind, table, model, seeds, kw):
             adequate += bool(d.verdict["adequate_after"])
         dt = (time.perf_counter() - t0) / seeds
         label = effect or "(none: false claims)"
-        if effect is None:
-            named = seeds - named  # runs that claimed nothing
+        if effect is None:  # `named` counted the runs that claimed nothing
             print(f"  {label:<26} {'-':>13} {f'{seeds - named}/{seeds}':>7} {f'{adequate}/{seeds}':>15} {dt:12.1f}")
         else:
             print(f"  {label:<26} {f'{first}/{seeds}':>13} {f'{named}/{seeds}':>7} {f'{adequate}/{seeds}':>15} {dt:12.1f}")

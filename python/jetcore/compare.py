@@ -61,6 +61,7 @@ __all__ = [
     "free_parameters",
     "model_kind",
     "parse_free",
+    "plot_comparisons",
 ]
 
 #: Paper 001's seven calibrated groups (Table 4 values as scales) plus the flow area A_FO.

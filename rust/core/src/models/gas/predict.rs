@@ -70,9 +70,11 @@ pub fn model_for(spec: &GasModelSpec, g: &GasGroup) -> Result<GasInjector, Solve
 
 /// Predictions of one group: the masses [mg] in `pulses_ms` order, then every trace's values
 /// in its given order.
-pub fn predict_group(spec: &GasModelSpec, g: &GasGroup, cfg: &RunConfig) -> Result<Vec<f64>, SolveError> {
+/// `parallel_chart`: run the chart's closing phases in parallel too (when the grid has fewer
+/// items than threads; the result is the same bit for bit).
+pub fn predict_group(spec: &GasModelSpec, g: &GasGroup, cfg: &RunConfig, parallel_chart: bool) -> Result<Vec<f64>, SolveError> {
     let model = model_for(spec, g)?;
-    let mut out = if g.pulses_ms.is_empty() { Vec::new() } else { chart(&model, &g.pulses_ms, cfg, false)? };
+    let mut out = if g.pulses_ms.is_empty() { Vec::new() } else { chart(&model, &g.pulses_ms, cfg, parallel_chart)? };
     for (pulse_ms, obs) in &g.traces {
         let times: Vec<f64> = obs.iter().map(|o| o.1).collect();
         let inj = simulate(&model, *pulse_ms, &times, cfg)?;
@@ -96,7 +98,8 @@ pub fn predict_group(spec: &GasModelSpec, g: &GasGroup, cfg: &RunConfig) -> Resu
 
 /// Every group for every model spec, in parallel; item `i * groups.len() + j`.
 pub fn predict_grid(specs: &[GasModelSpec], groups: &[GasGroup], cfg: &RunConfig, parallel: bool) -> Vec<Result<Vec<f64>, SolveError>> {
-    grid(specs, groups, parallel, |s, g| predict_group(s, g, cfg))
+    let inner = parallel && specs.len() * groups.len() < rayon::current_num_threads();
+    grid(specs, groups, parallel, |s, g| predict_group(s, g, cfg, inner))
 }
 
 #[cfg(test)]
@@ -117,7 +120,7 @@ mod tests {
             pulses_ms: vec![2.0, 5.0, 1.5],
             traces: vec![(2.0, vec![(GasTrace::Current, 1.5), (GasTrace::NeedleLift, 1.8), (GasTrace::Current, 0.5)])],
         };
-        let out = predict_group(&paper(), &g, &cfg).unwrap();
+        let out = predict_group(&paper(), &g, &cfg, false).unwrap();
         let model = model_for(&paper(), &g).unwrap();
         let masses = chart(&model, &[2.0, 5.0, 1.5], &cfg, false).unwrap();
         assert_eq!(&out[..3], &masses[..]);
@@ -138,11 +141,11 @@ mod tests {
     fn masses_scale_as_one_over_sqrt_temperature_and_voltage_goes_through_the_physics() {
         let cfg = RunConfig::default();
         let g = |t: f64, v: f64| GasGroup { pressure_pa: 9e5, supply_voltage_v: v, temperature_k: t, pulses_ms: vec![5.0], traces: vec![] };
-        let m293 = predict_group(&paper(), &g(293.0, 13.0), &cfg).unwrap()[0];
-        let m330 = predict_group(&paper(), &g(330.0, 13.0), &cfg).unwrap()[0];
+        let m293 = predict_group(&paper(), &g(293.0, 13.0), &cfg, true).unwrap()[0];
+        let m330 = predict_group(&paper(), &g(330.0, 13.0), &cfg, false).unwrap()[0];
         assert!((m330 / m293 - (293.0f64 / 330.0).sqrt()).abs() < 1e-12);
         // A lower supply voltage opens later: less mass.
-        let m11 = predict_group(&paper(), &g(293.0, 11.0), &cfg).unwrap()[0];
+        let m11 = predict_group(&paper(), &g(293.0, 11.0), &cfg, false).unwrap()[0];
         assert!(m11 < m293, "{m11} vs {m293}");
     }
 }
