@@ -14,14 +14,9 @@ from jetcore.jet import JetInjector
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.fixture(autouse=True)
-def _registered(monkeypatch):
-    """The model commands, whether or not ``cli.COMMANDS`` lists them yet."""
-    commands = list(cli.COMMANDS)
-    for name in ("add_chart", "add_jet"):
-        if ("jetcore.cli_models", name) not in commands:
-            commands.append(("jetcore.cli_models", name))
-    monkeypatch.setattr(cli, "COMMANDS", commands)
+def test_the_commands_are_registered():
+    assert ("jetcore.cli_models", "add_chart") in cli.COMMANDS
+    assert ("jetcore.cli_models", "add_jet") in cli.COMMANDS
 
 
 def run(capsys, *argv):
