@@ -578,9 +578,10 @@ def add_effect(model, data, effect: str, *, with_effects: Sequence[str] = (), fr
 
 # --- figures ----------------------------------------------------------------------------------
 
-def plot_fit_panels(problem, predictions: dict, path: str, title: str = "", residual_of: Optional[str] = None) -> str:
-    """Measurement (with its std band) and model lines per panel, normalised residuals below.
-    ``predictions``: label -> predicted array (same order as the problem's observations)."""
+def plot_fit_panels(problem, predictions: dict, path: str, title: str = "", regions: Sequence[Region] = ()) -> str:
+    """Measurement (with its std band) and model lines per panel, normalised residuals below,
+    ``regions`` (where the model fails) shaded. ``predictions``: label -> predicted array (same
+    order as the problem's observations)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -603,6 +604,10 @@ def plot_fit_panels(problem, predictions: dict, path: str, title: str = "", resi
             ax.plot(x, pred[sel], "-", color=colors[k % 4], lw=1.2, label=label)
             r = (pred[sel] - y) / np.where(s > 0, s, 1.0)
             axr.plot(x, r, ".-", color=colors[k % 4], ms=2, lw=0.6, label=label)
+        for r in regions:
+            if r.group == str(g):
+                for a in (ax, axr):
+                    a.axvspan(r.start, r.end, color="tab:red" if r.sign > 0 else "tab:blue", alpha=0.12, lw=0)
         axr.axhspan(-2, 2, color="0.9")
         axr.axhline(0, color="k", lw=0.5)
         ax.set_title(str(g), fontsize=10)
@@ -627,8 +632,9 @@ def plot_diagnosis(d: Diagnosis, path: str) -> str:
 
     matplotlib.use("Agg")
     plot_fit_panels(d.problem, {"fitted base model": d.base_fit.predicted}, path,
-                    title=f"where the base model fails: chi2/dof = {_fmt(d.baseline['chi2_per_dof'])}; "
-                          f"verdict: {d.verdict['missing_effect'] or 'no effect named'}")
+                    title=f"where the base model fails (shaded: red = model high, blue = model low)\nchi2/dof = "
+                          f"{_fmt(d.baseline['chi2_per_dof'])}; verdict: {d.verdict['missing_effect'] or 'no effect named'}",
+                    regions=d.regions)
     return path
 
 
