@@ -1,9 +1,10 @@
 //! Conversions shared by every binding: integrator choice, error mapping, array checks.
 
-use jetcore_core::{Method, Options, SolveError};
+use jetcore_core::{Method, Options, SolveError, Stats};
 use numpy::PyReadonlyArray1;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 /// Map a core error to a Python exception: bad input is a `ValueError`, an integration failure a
 /// `RuntimeError`; the message is the core's own.
@@ -54,4 +55,15 @@ pub fn finite(name: &str, v: f64) -> PyResult<f64> {
     } else {
         Err(PyValueError::new_err(format!("{name} = {v} is not a finite number")))
     }
+}
+
+/// The solver's work counters as a dict (n_rhs, n_steps, n_accepted, n_rejected, n_events).
+pub fn stats_dict<'py>(py: Python<'py>, s: &Stats) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("n_rhs", s.n_rhs)?;
+    d.set_item("n_steps", s.n_steps)?;
+    d.set_item("n_accepted", s.n_accepted)?;
+    d.set_item("n_rejected", s.n_rejected)?;
+    d.set_item("n_events", s.n_events)?;
+    Ok(d)
 }

@@ -85,14 +85,7 @@ fn simulate_oscillator<'py>(
     d.set_item("x_final", sol.y[0])?;
     d.set_item("v_final", sol.y[1])?;
     d.set_item("final_mode", format!("{motion:?}"))?;
-    let s = sol.stats;
-    let stats = PyDict::new(py);
-    stats.set_item("n_rhs", s.n_rhs)?;
-    stats.set_item("n_steps", s.n_steps)?;
-    stats.set_item("n_accepted", s.n_accepted)?;
-    stats.set_item("n_rejected", s.n_rejected)?;
-    stats.set_item("n_events", s.n_events)?;
-    d.set_item("stats", stats)?;
+    d.set_item("stats", crate::convert::stats_dict(py, &sol.stats)?)?;
     Ok(d)
 }
 

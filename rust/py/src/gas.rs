@@ -170,14 +170,7 @@ fn injection_dict<'py>(py: Python<'py>, inj: &Injection) -> PyResult<Bound<'py, 
     d.set_item("end_s", inj.end_s)?;
     d.set_item("opened", inj.opened)?;
     d.set_item("choked", inj.choked)?;
-    let s = inj.stats;
-    let stats = PyDict::new(py);
-    stats.set_item("n_rhs", s.n_rhs)?;
-    stats.set_item("n_steps", s.n_steps)?;
-    stats.set_item("n_accepted", s.n_accepted)?;
-    stats.set_item("n_rejected", s.n_rejected)?;
-    stats.set_item("n_events", s.n_events)?;
-    d.set_item("stats", stats)?;
+    d.set_item("stats", crate::convert::stats_dict(py, &inj.stats)?)?;
     Ok(d)
 }
 

@@ -195,14 +195,7 @@ fn jet_simulate<'py>(
     }
     d.set_item("final_state", fs)?;
     d.set_item("stopped_early", shot.stopped_early)?;
-    let s = shot.stats;
-    let stats = PyDict::new(py);
-    stats.set_item("n_rhs", s.n_rhs)?;
-    stats.set_item("n_steps", s.n_steps)?;
-    stats.set_item("n_accepted", s.n_accepted)?;
-    stats.set_item("n_rejected", s.n_rejected)?;
-    stats.set_item("n_events", s.n_events)?;
-    d.set_item("stats", stats)?;
+    d.set_item("stats", crate::convert::stats_dict(py, &shot.stats)?)?;
     match shot.energy {
         Some(e) => {
             let ed = PyDict::new(py);
