@@ -1,6 +1,8 @@
-"""Time of a full diagnosis (base fit + score-test ranking of the whole catalogue + refit of the
+"""Time of a full diagnosis (base fit + score test and screen of the whole catalogue + refit of the
 top three) on a 3-pressure chart dataset (303 points, the bundled ``gas_eddy_lag``).
-Goal (issue 6): under 10 s on this machine.
+Goal (issue 6): under 10 s on this machine. Baseline measured in the same run: one fit of the
+base model alone with the diagnosis's fit settings (what a plain calibration costs), so the ratio
+says what the diagnosis adds.
 
     python benchmarks/diagnosis.py [--repeat N]
 """
@@ -9,9 +11,12 @@ import argparse
 import statistics
 import time
 
+from jetcore.calibrate import fit
+from jetcore.compare import FIT_SETTINGS
 from jetcore.datasets import bundled
-from jetcore.diagnose import diagnose
+from jetcore.diagnose import FIT_BUDGET, FIT_TOL, default_free, diagnose
 from jetcore.gas import GasInjector
+from jetcore.problems import problem_for
 
 
 def main():
@@ -19,13 +24,19 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     a = ap.parse_args()
     data = bundled("gas_eddy_lag")
-    times, calls = [], 0
+    times, base_times = [], []
     for _ in range(a.repeat):
+        t0 = time.perf_counter()
+        fit(problem_for(GasInjector.paper(), data), default_free("gas_injector"),
+            fd_step=FIT_SETTINGS["gas_injector"]["fd_step"], max_calls=FIT_BUDGET, tol=FIT_TOL)
+        base_times.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         d = diagnose(GasInjector.paper(), data, top=3)
         times.append(time.perf_counter() - t0)
+    t, tb = statistics.median(times), statistics.median(base_times)
     print(f"full diagnosis of {len(data)} observations (3 pressures), {len(d.ranking)} candidates, top 3 refit:")
-    print(f"  median {statistics.median(times):.2f} s over {a.repeat} runs (min {min(times):.2f} s); goal 10 s")
+    print(f"  median {t:.2f} s over {a.repeat} runs (min {min(times):.2f} s); goal 10 s")
+    print(f"  baseline, one base-model fit: median {tb:.2f} s; diagnosis = {t / tb:.1f}x a plain calibration")
     print(f"  verdict: {d.verdict['message']}")
 
 

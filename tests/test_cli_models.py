@@ -87,6 +87,7 @@ def test_jet_json_contract(capsys):
 
 @pytest.mark.parametrize("argv", [
     ["chart", "--pressure-bar", "-1"],
+    ["chart", "--pressure-bar", "0.5"],  # below ambient: no outflow
     ["chart", "--from-ms", "5", "--to-ms", "1"],
     ["chart", "--step-ms", "0"],
     ["chart", "--step-ms", "-0.1"],

@@ -25,6 +25,10 @@ GAS_FOUND = {
     "current_decay": {"tau_off_ms": 0.15},
     "lift_saturated_flow": {"lift_saturation": 0.15},
     "rail_pressure_drop": {"rail_compliance": 0.05},
+    "supply_droop": {"source_resistance_ohm": 2.0},
+    # mimicked to first order by the force scale and by xi: seen only by the screen of sizes
+    "gap_dependent_force": {"gap_force_gain": 0.2},
+    "asymmetric_restitution": {"xi_seat_delta": -0.15},  # two-sided: a softer seat
 }
 JET_FOUND = {
     "nonlinear_tip_stiffness": {"tip_cubic_stiffness": 2e10},

@@ -140,6 +140,8 @@ def test_sweep_reports_each_item():
         (lambda: GasInjector.from_physical(stiffness_n_per_m=-3.0), ValueError, "stiffness_n_per_m = -3"),
         (lambda: GasInjector({}, form="sideways"), ValueError, "form"),
         (lambda: PAPER.sweep([1.0], pressures_bar=np.ones((2, 2))), TypeError, "pressures_bar"),
+        (lambda: PAPER.chart([2.0], 0.5), ValueError, "pressure = 0.5 bar is not above the ambient pressure 1 bar"),
+        (lambda: PAPER.simulate(2.0, pressure_bar=1.0), ValueError, "not above the ambient pressure"),
     ],
 )
 def test_bad_input_is_a_clear_python_error(call, exc, words):

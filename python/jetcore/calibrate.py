@@ -177,7 +177,8 @@ def fd_jacobian(ev: _Evaluator, x: np.ndarray, free: Sequence[FreeParameter], fd
     if base is not None:
         r[0] = base
     if not np.all(np.isfinite(r[0])):
-        raise RuntimeError("the model failed at the current parameters")
+        errors = [e for e in (getattr(ev.problem, "last_errors", None) or []) if e]
+        raise RuntimeError("the model failed at the current parameters" + (f": {errors[0]}" if errors else ""))
     ev._note(x, r[0])
     bad = ~np.all(np.isfinite(r[1:]), axis=1)
     jac = (r[1:] - r[0][None, :]) / steps[:, None]

@@ -56,14 +56,15 @@ def _cmd_diagnose(a) -> int:
                  f" -> {verdict}"]
         for r in b["regions"][:6]:
             lines.append(f"  where it fails: {r['description']}")
-        lines.append("candidate effects (score test, Holm-corrected p):")
+        lines.append("candidate effects (score test with Holm-corrected p; chi2 drop a screen of sizes promises):")
         for r in o["ranking"]:
             extra = ""
             if r["refit"]:
                 f = r["refit"]
                 extra = f"  refit: chi2/dof {f['chi2_per_dof']:.3g}, dAIC {f['delta_aic']:.1f}, " + ", ".join(
                     f"{k} = {v:.4g}" for k, v in f["params"].items())
-            lines.append(f"  {r['effect']:<24} score {r['score']:10.3g}  p {r['p_value']:.3g}{extra}")
+            lines.append(f"  {r['effect']:<24} score {r['score']:10.3g}  p {r['p_value']:.3g}  "
+                         f"screen drop {r['screen_chi2_drop']:9.3g}{extra}")
         lines.append(f"verdict: {o['verdict']['message']}")
         return "\n".join(lines)
 
@@ -102,7 +103,8 @@ def _cmd_improve(a) -> int:
 def add_diagnose(sub) -> None:
     p = sub.add_parser("diagnose", help="where the model fails and which physical effect is missing",
                        description="Fit the model, find where it departs from the data beyond the noise, rank every "
-                                   "candidate effect by a score test, refit the best and give a verdict.")
+                                   "candidate effect by a score test and a screen of its sizes, refit the best and "
+                                   "give a verdict.")
     _common(p)
     p.add_argument("--candidates", metavar="NAME,...", help="which effects to test (default: all for the model)")
     p.add_argument("--top", type=int, default=3, help="how many candidates to refit fully (default 3)")

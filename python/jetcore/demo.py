@@ -70,7 +70,8 @@ def diagnosis_stage(out_dir: str, show_progress: bool, dataset: str = "gas_eddy_
     for r in d.ranking[:4]:
         ref = r["refit"]
         tail = f" -> refit chi2/dof {ref['chi2_per_dof']:.2f}" if ref else ""
-        print(f"    {r['effect']:<24} score test p = {r['p_value']:.2g}{tail}")
+        print(f"    {r['effect']:<24} score test p = {r['p_value']:.2g}, screen chi2 drop "
+              f"{r['screen_chi2_drop']:.3g}{tail}")
     print(f"  verdict: {d.verdict['message']}")
     plot_diagnosis(d, os.path.join(out_dir, "diagnosis_base_fit.png"))
     winner = d.verdict["missing_effect"]

@@ -7,10 +7,11 @@ Statistics (model-agnostic; a problem is a :class:`jetcore.calibrate.Problem`):
   in the natural order of the data (injection time per pressure, sample time per trace);
 - regions: contiguous runs where |normalised residual| > 2, named in the user's terms;
 - candidates: a score (Lagrange-multiplier) test of each effect at its null value, with the base
-  fit's own parameter directions projected out of the effect's sensitivity (an effect a base
-  re-fit can mimic has no projected sensitivity and does not score); the null sits on the
-  parameter's bound, so the test is one-sided (chi-bar-squared: p = P(chi2_1 > z^2) / 2 for a
-  score pointing into the allowed side, 1 otherwise); p-values Holm-corrected over candidates;
+  fit's own parameter directions projected out (an effect a base re-fit can mimic has no projected
+  sensitivity and does not score); the null sits on the parameter's bound, so the test is
+  one-sided (chi-bar-squared); p-values Holm-corrected over candidates;
+- a screen of each effect at sizes up to eight times its typical one, each with a linearised base
+  re-fit (:mod:`jetcore.screen`): it chooses which candidates to refit and where to start them;
 - refits of the top candidates with their parameters free together with the base set, and a
   likelihood-ratio test (chi-bar-squared again) for each.
 """
@@ -24,6 +25,7 @@ import numpy as np
 from scipy import stats
 
 from jetcore.calibrate import FitResult, FreeParameter, fit
+from jetcore.screen import Linearisation, ScoreResult, Screen, Start, linearise, score_test, screen
 
 #: Significance level of every test in a diagnosis (after the multiple-testing correction).
 ALPHA = 0.01
@@ -38,16 +40,6 @@ FIT_TOL = 1e-4
 #: fit; below it the misfit is "not explained by the catalogue" even when the improvement is
 #: statistically significant (a catalogue term then only soaks up part of a foreign mechanism).
 MIN_EXPLAINED_SHARE = 0.5
-
-
-@dataclass(frozen=True)
-class EffectSpec:
-    """What diagnosis needs to know of a candidate effect: its name and its parameters
-    (as free parameters whose lower or upper bound is the null value)."""
-
-    name: str
-    params: tuple  # of (FreeParameter, null value)
-    description: str = ""
 
 
 @dataclass
@@ -150,58 +142,6 @@ def find_regions(z: np.ndarray, raw: np.ndarray, groups: Sequence, coords: np.nd
             k = j + 1
     out.sort(key=lambda r: -r.max_abs_residual * r.n)
     return out
-
-
-@dataclass
-class ScoreResult:
-    effect: str
-    statistic: float
-    p_value: float
-    direction: float
-
-
-def score_test(problem, base: FitResult, base_free: Sequence[FreeParameter], effect: EffectSpec,
-               fd_step: float = 0.1) -> ScoreResult:
-    """Score test of one effect at its null value, with the base parameters' directions projected
-    out. Sensitivities by one-sided finite differences into the allowed side (one model call)."""
-    names = [p.name for p in base_free] + [p.name for p, _ in effect.params]
-    theta0 = np.concatenate([base.values, [null for _, null in effect.params]])
-    w = 1.0 / np.asarray(problem.std) if problem.std is not None else np.ones_like(problem.observed)
-    n_b, n_e = len(base_free), len(effect.params)
-    steps = []
-    for (p, null) in effect.params:
-        inward = 1.0 if p.upper > null else -1.0
-        steps.append(inward * fd_step * max(p.scale, abs(null)))
-    # one call: base point, base columns (for the projection at the same point), effect columns
-    base_steps = np.array([1e-3 * max(abs(v), p.scale) for v, p in zip(base.values, base_free)])
-    for j, p in enumerate(base_free):
-        if base.values[j] + base_steps[j] > p.upper:
-            base_steps[j] = -base_steps[j]
-    all_steps = np.concatenate([base_steps, steps])
-    thetas = np.repeat(theta0[None, :], 1 + n_b + n_e, axis=0)
-    thetas[1:][np.arange(n_b + n_e), np.arange(n_b + n_e)] += all_steps
-    pred = np.asarray(problem.predict(names, thetas), dtype=float)
-    if not np.all(np.isfinite(pred)):
-        return ScoreResult(effect.name, 0.0, 1.0, 0.0)
-    r = (pred[0] - problem.observed) * w
-    cols = ((pred[1:] - pred[0][None, :]) * w[None, :] / all_steps[:, None]).T
-    jb, je = cols[:, :n_b], cols[:, n_b:]
-    # project out the base directions: je_perp = (I - P_b) je
-    q, _ = np.linalg.qr(jb) if n_b else (np.zeros((len(r), 0)), None)
-    je_perp = je - q @ (q.T @ je)
-    sigma2 = 1.0 if problem.std is not None else float(r @ r) / max(len(r) - n_b, 1)
-    g = je_perp.T @ (-r)  # direction that lowers the residuals
-    h = je_perp.T @ je_perp
-    scale = np.sqrt(np.clip(np.diag(h), 0, None))
-    if n_e == 1:
-        if scale[0] <= 1e-12 * max(1.0, np.linalg.norm(je)):
-            return ScoreResult(effect.name, 0.0, 1.0, 0.0)
-        z = float(g[0] / (scale[0] * np.sqrt(sigma2)))
-        # the step was taken into the allowed side, so z > 0 means the fit improves inside bounds
-        p = 0.5 * float(stats.chi2.sf(z * z, 1)) if z > 0 else 1.0
-        return ScoreResult(effect.name, z * z if z > 0 else 0.0, p, z)
-    stat = float(g @ np.linalg.pinv(h) @ g / sigma2)
-    return ScoreResult(effect.name, stat, float(stats.chi2.sf(stat, n_e)), float(np.sign(g.sum())))
 
 
 def holm(pvalues: Sequence[float]) -> list[float]:
@@ -346,33 +286,45 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
     if candidates is not None:
         cands = [fx.get(kind, n, custom) for n in candidates]
         cands = [e for e in cands if e.name not in {w.name for w in with_list}]
-    problem = problem_for(model, data, custom=custom, **(problem_kw or {}))
-    # Effects already in the model start just inside their acting side, so the fit can move them.
-    start = {}
-    for e in with_list:
-        for p in e.params:
-            if problem.value_of(p.name) == p.null:
-                start[p.name] = _refit_start(p)
-    if start:
-        problem = _with_values(problem, start)
+    problem = _start_effects_in_model(problem_for(model, data, custom=custom, **(problem_kw or {})), free, with_list)
 
     say(f"fitting the base model ({len(base_free)} free parameters) to {len(problem.observed)} observations")
-    base = fit(problem, base_free, max_calls=FIT_BUDGET, tol=FIT_TOL)
+    base = _fit(problem, base_free)
     res = residual_analysis(problem, base.predicted, len(base_free), alpha)
     say(f"base fit: chi2/dof = {_fmt(res['chi2_per_dof'])}, p = {_fmt(res['p_value'])}, "
         f"{'consistent with noise' if res['adequate'] else 'misfit beyond the noise'}")
     base_problem = _with_values(problem, dict(zip(base.names, base.values)))
+    anchors = _anchors(base_problem, base, base_free)
 
-    say(f"ranking {len(cands)} candidate effects by a score test")
-    scores = [score_test(base_problem, base, base_free, _spec(e)) for e in cands]
+    say(f"ranking {len(cands)} candidate effects by a score test and a screen of their sizes")
+    scores = [score_test(base_problem, anchors[0], e) if anchors else None for e in cands]
+    scores = [s if s is not None else _no_score(e) for s, e in zip(scores, cands)]
+    screens = [screen(base_problem, anchors, e) for e in cands]
     adj = holm([s.p_value for s in scores]) if scores else []
-    order = sorted(range(len(cands)), key=lambda i: (scores[i].p_value, -scores[i].statistic))
+    # The screen's drop of chi^2 orders the refits (the score test only sees an effect's first-order
+    # part, which a base re-fit may mimic); the score test breaks ties.
+    chi2_base = anchors[0].chi2 if anchors else float("inf")
+    drop = [max(chi2_base - sc.approx_chi2, 0.0) if np.isfinite(sc.approx_chi2) else 0.0 for sc in screens]
+    order = sorted(range(len(cands)), key=lambda i: (-drop[i], scores[i].p_value, -scores[i].statistic))
 
-    refits = {}
+    effect_fits = {}
     for i in order[:top]:
         e = cands[i]
         say(f"refitting with {e.name}")
-        refits[e.name] = _refit(base_problem, base, base_free, e, res, alpha)
+        beat = min((2.0 * f.cost for _, f, _ in effect_fits.values()), default=float("inf"))
+        effect_fits[e.name] = (e, *_fit_with_effect(base_problem, base_free, e, screens[i], alpha, beat))
+    # Only the best effect fit can be named, so only its point is worth a base restart (a better
+    # base found elsewhere would only lower the other candidates' evidence).
+    best_fit = min((f for _, f, _ in effect_fits.values()), key=lambda f: f.cost, default=None)
+    better = _restart_base(problem, base, base_free, [best_fit] if best_fit is not None else [])
+    if better is not base:
+        say(f"the base model refitted from an effect fit's point: chi2 {_fmt(base.chi2)} -> {_fmt(better.chi2)} "
+            f"(the first base fit was a local minimum)")
+        base = better
+        res = residual_analysis(problem, base.predicted, len(base_free), alpha)
+        base_problem = _with_values(problem, dict(zip(base.names, base.values)))
+    refits = {name: _refit(base_problem, base, base_free, e, r, prob, res, alpha)
+              for name, (e, r, prob) in effect_fits.items()}
     lr_adj = holm([r.lr_p_value for r in refits.values()] + [1.0] * (len(cands) - len(refits))) if refits else []
     for (name, r), pa in zip(list(refits.items()), lr_adj):
         r.lr_p_value_adjusted = pa
@@ -388,7 +340,7 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
         r = refits.get(e.name)
         ranking.append({
             "effect": e.name, "description": e.description, "score": scores[i].statistic,
-            "p_value": adj[i], "p_value_raw": scores[i].p_value,
+            "p_value": adj[i], "p_value_raw": scores[i].p_value, "screen_chi2_drop": drop[i],
             "refit": None if r is None else {
                 "rms": r.rms, "chi2_per_dof": (r.chi2 / (res["n"] - len(r.fit.names))) if r.chi2 is not None else None,
                 "delta_aic": r.delta_aic, "delta_bic": r.delta_bic, "lr_p_value": r.lr_p_value_adjusted,
@@ -413,10 +365,6 @@ def _fmt(v) -> str:
     return "n/a" if v is None else f"{v:.3g}"
 
 
-def _spec(e) -> EffectSpec:
-    return EffectSpec(e.name, tuple((p.free(), p.null) for p in e.params), e.description)
-
-
 def _with_values(problem, values: dict):
     """The problem with some parameters set (model parameters through the model, custom ones in
     the problem's own table)."""
@@ -427,22 +375,92 @@ def _with_values(problem, values: dict):
     return p
 
 
-def _refit(problem, base: FitResult, base_free, effect, base_res: dict, alpha: float) -> Refit:
-    """Refit with the effect free, from two starts (the base fit's values, and the values the
-    base fit started from: the base fit may have bent its parameters to mimic the effect), each
-    with the effect at half its typical size; the better one counts."""
+def _fit(problem, free) -> FitResult:
+    """A diagnosis fit: the model's finite-difference steps (:data:`jetcore.compare.FIT_SETTINGS`:
+    a coarse pass first on the gas chart's rugged cost), within :data:`FIT_BUDGET` and
+    :data:`FIT_TOL`."""
+    from jetcore.compare import FIT_SETTINGS
+
+    kind = getattr(getattr(problem, "data", None), "model", None)
+    fd_step = FIT_SETTINGS.get(kind, {}).get("fd_step", 1e-3)
+    return fit(problem, free, fd_step=fd_step, max_calls=FIT_BUDGET, tol=FIT_TOL)
+
+
+def _anchors(problem, base: FitResult, base_free) -> list[Linearisation]:
+    """The base model linearised at its fit and, when the fit moved, at its start (the base fit
+    may have bent its parameters to mimic the missing effect; the truth may lie nearer the start)."""
+    out = [linearise(problem, base_free, base.values)]
+    if any(abs(a - b) > 1e-12 * max(abs(a), 1.0) for a, b in zip(base.initial_values, base.values)):
+        out.append(linearise(problem, base_free, base.initial_values))
+    return [lin for lin in out if lin is not None]
+
+
+def _no_score(e) -> ScoreResult:
+    """The score of a candidate when the base model cannot even be linearised at its fit."""
+    return ScoreResult(e.name, 0.0, 1.0, 0.0)
+
+
+def _start_effects_in_model(problem, free, with_list):
+    """Effects already in the model but at their null value start at the size the screen finds
+    best at the model's own values (a start at null sits on a bound, where the fit's first steps
+    would be blocked, and the objective may be rugged in the effect)."""
+    at_null = [e for e in with_list if all(problem.value_of(p.name) == p.null for p in e.params)]
+    if not at_null:
+        return problem
+    own = [f for f in free if f.name not in {p.name for e in at_null for p in e.params}]
+    lin = linearise(problem, own, problem.initial([f.name for f in own]))
+    start = {}
+    for e in at_null:
+        sc = screen(problem, [lin], e) if lin is not None else None
+        if sc is not None and sc.starts:
+            start |= {p.name: sc.starts[0].values[p.name] for p in e.params}
+        else:
+            start |= {p.name: _refit_start(p) for p in e.params}
+    return _with_values(problem, start)
+
+
+def _fit_with_effect(problem, base_free, effect, sc: Screen, alpha: float, beat: float = float("inf")):
+    """Fit with the effect free together with the base set, from the screen's best start at each
+    anchor; the lowest cost counts. A later start runs only while no fit has reached the noise and
+    its screened chi^2 promises to beat both this effect's first fit and ``beat`` (the best any
+    other candidate reached). Returns the fit and the problem it started from."""
     free = list(base_free) + effect.free()
-    start = {p.name: _refit_start(p) for p in effect.params}
-    prob = _with_values(problem, start)
-    r = fit(prob, free, max_calls=FIT_BUDGET, tol=FIT_TOL)
-    initial = dict(zip(base.names, base.initial_values)) | start
-    first_adequate = chi2_test(r.chi2, len(r.predicted) - len(free)) is not None and \
-        chi2_test(r.chi2, len(r.predicted) - len(free)) >= alpha
-    moved = any(abs(a - b) > 1e-12 * max(abs(a), 1.0) for a, b in zip(base.initial_values, base.values))
-    if moved and not first_adequate:
-        alt = fit(_with_values(problem, initial), free, max_calls=FIT_BUDGET, tol=FIT_TOL)
-        if alt.cost < r.cost:
-            r, prob = alt, _with_values(problem, initial)
+    starts = sc.best_starts(2) or [Start(float("inf"), {p.name: _refit_start(p) for p in effect.params}, 0)]
+    best = None
+    for st in starts:
+        if best is not None and st.approx_chi2 >= min(beat, 2.0 * best[0].cost):
+            break
+        prob = _with_values(problem, st.values)
+        r = _fit(prob, free)
+        if best is None or r.cost < best[0].cost:
+            best = (r, prob)
+        p = chi2_test(r.chi2, len(r.predicted) - len(free))
+        if p is not None and p >= alpha:
+            break
+    return best
+
+
+def _restart_base(problem, base: FitResult, base_free, effect_fits: Sequence[FitResult]) -> FitResult:
+    """The base model refitted from the base values of each of ``effect_fits`` that beat it; the
+    lowest cost counts. An effect fit may win by escaping a local minimum of the base fit (the gas
+    chart's bounce zone makes the objective multi-modal) rather than by its effect; the tests then
+    compare both models at the best point found for each."""
+    best = base
+    names = {p.name for p in base_free}
+    for r in effect_fits:
+        if r.cost >= base.cost:
+            continue
+        start = {n: v for n, v in zip(r.names, r.values) if n in names}
+        b = _fit(_with_values(problem, start), base_free)
+        if b.cost < best.cost:
+            best = b
+    return best
+
+
+def _refit(problem, base: FitResult, base_free, effect, r: FitResult, prob, base_res: dict, alpha: float) -> Refit:
+    """Test the fit ``r`` with the effect free (:func:`_fit_with_effect`, started from ``prob``)
+    against the base fit."""
+    free = list(base_free) + effect.free()
     n = base_res["n"]
     std_known = problem.std is not None
     chi2_b = base.chi2 if std_known else float(np.sum((base.predicted - problem.observed) ** 2))
@@ -551,15 +569,14 @@ def add_effect(model, data, effect: str, *, with_effects: Sequence[str] = (), fr
     with_list = [fx.get(kind, n, custom) for n in with_effects]
     new = fx.get(kind, effect, custom)
     base_free = free + [p.free() for e in with_list for p in e.params]
-    problem = problem_for(model, data, custom=custom, **(problem_kw or {}))
-    start = {p.name: _refit_start(p) for e in with_list for p in e.params if problem.value_of(p.name) == p.null}
-    if start:
-        problem = _with_values(problem, start)
+    problem = _start_effects_in_model(problem_for(model, data, custom=custom, **(problem_kw or {})), free, with_list)
     say(f"fitting without {effect}")
-    before = fit(problem, base_free, max_calls=FIT_BUDGET, tol=FIT_TOL)
+    before = _fit(problem, base_free)
     say(f"fitting with {effect}")
-    prob_with = _with_values(problem, {p.name: _refit_start(p) for p in new.params})
-    after = fit(prob_with, base_free + new.free(), max_calls=FIT_BUDGET, tol=FIT_TOL)
+    fitted = _with_values(problem, dict(zip(before.names, before.values)))
+    after, prob_with = _fit_with_effect(fitted, base_free, new, screen(fitted, _anchors(fitted, before, base_free), new),
+                                        alpha)
+    before = _restart_base(problem, before, base_free, [after])  # the error must fall by the effect alone
     res_b = residual_analysis(problem, before.predicted, len(base_free), alpha)
     res_a = residual_analysis(prob_with, after.predicted, len(base_free) + len(new.params), alpha)
     say(f"chi2/dof {_fmt(res_b['chi2_per_dof'])} -> {_fmt(res_a['chi2_per_dof'])}, "

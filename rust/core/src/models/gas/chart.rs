@@ -157,7 +157,7 @@ fn check_pulse_ms(name: &str, t: f64) -> Result<f64, SolveError> {
 
 fn horizon_error(horizon_ms: f64) -> SolveError {
     SolveError::InvalidInput(format!(
-        "the needle did not come to rest on the seat within closing_horizon_ms = {horizon_ms} ms after the pulse end; raise closing_horizon_ms (the closing bounces may not end, e.g. xi near 1 without damping or friction)"
+        "the needle did not come to rest on the seat within closing_horizon_ms = {horizon_ms} ms after the pulse end; raise closing_horizon_ms (the closing bounces may not end, e.g. xi near 1 without damping or friction, or friction g4 holds the needle open because it exceeds the closing force of spring and gas)"
     ))
 }
 

@@ -163,7 +163,7 @@ impl GasInjector {
     pub fn new(params: &DimensionlessParams, effects: &GasEffects, pressure: f64) -> Result<Self, SolveError> {
         params.validate()?;
         effects.validate(params.xi)?;
-        check_pressure(pressure)?;
+        check_pressure(pressure, params.conditions.ambient_pressure)?;
         let p = params;
         let w = p.scales.omega_n;
         let theta_per_ms = 1e-3 * w;

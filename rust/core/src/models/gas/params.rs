@@ -625,13 +625,22 @@ impl PhysicalParams {
     }
 }
 
-/// Check a rail pressure [Pa, absolute]: finite and > 0 (and at most 1000 bar).
-pub fn check_pressure(pressure: f64) -> Result<f64, SolveError> {
-    if pressure.is_finite() && pressure > 0.0 && pressure <= 1e8 {
-        Ok(pressure)
-    } else {
-        Err(SolveError::InvalidInput(format!(
+/// Check a rail pressure [Pa, absolute]: finite, at most 1000 bar, and above the ambient
+/// pressure (eq. 15 is an outflow through the nozzle; at or below p_amb nothing flows out, and the
+/// closing force of eq. 10 may no longer beat friction, so the needle would never close).
+pub fn check_pressure(pressure: f64, ambient_pressure: f64) -> Result<f64, SolveError> {
+    if !(pressure.is_finite() && pressure > 0.0 && pressure <= 1e8) {
+        return Err(SolveError::InvalidInput(format!(
             "pressure = {pressure} Pa is outside the allowed range (0, 1e8] Pa (absolute rail pressure)"
-        )))
+        )));
     }
+    if pressure <= ambient_pressure {
+        return Err(SolveError::InvalidInput(format!(
+            "pressure = {} bar is not above the ambient pressure {} bar: no gas flows out (paper 001 eq. 15 \
+             needs an absolute rail pressure above p_amb, and is exact, choked, from p_amb times the critical ratio)",
+            pressure / 1e5,
+            ambient_pressure / 1e5
+        )));
+    }
+    Ok(pressure)
 }

@@ -44,7 +44,7 @@ fn sq(x: f64) -> f64 {
 impl GasInjectorSi {
     pub fn new(params: &PhysicalParams, pressure: f64) -> Result<Self, SolveError> {
         params.validate()?;
-        check_pressure(pressure)?;
+        check_pressure(pressure, params.conditions.ambient_pressure)?;
         let p = *params;
         let c = &p.conditions;
         let i0 = p.release.i0(pressure, c.ambient_pressure);

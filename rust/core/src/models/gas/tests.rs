@@ -243,6 +243,15 @@ fn validation_names_the_parameter_its_value_and_range() {
         let e = GasInjector::new(&d, &GasEffects::none(), p).unwrap_err();
         assert!(e.to_string().contains("pressure"), "{e}");
     }
+    // At or below ambient nothing flows out (and friction would hold the needle open): refused in
+    // both forms, naming the ambient pressure; just above it the model runs.
+    for p in [0.5e5, 1.0e5] {
+        let e = GasInjector::new(&d, &GasEffects::none(), p).unwrap_err().to_string();
+        assert!(e.contains("not above the ambient pressure 1 bar"), "{e}");
+        let e = GasInjectorSi::new(&ph, p).unwrap_err().to_string();
+        assert!(e.contains("not above the ambient pressure 1 bar"), "{e}");
+    }
+    assert!(GasInjector::new(&d, &GasEffects::none(), 1.5e5).is_ok());
     let bad = GasEffects { xi_seat_delta: 0.5, ..GasEffects::none() }; // xi + d = 1.05 > 1
     let e = GasInjector::new(&d, &bad, P9).unwrap_err().to_string();
     assert!(e.contains("xi_seat_delta = 0.5") && e.contains("(-0.55, 0.4"), "{e}");
