@@ -4,11 +4,12 @@ names it, and how often the model with it is then consistent with the noise; and
 without a hidden effect, how often an effect is (wrongly) claimed.
 
     python benchmarks/diagnosis_hit_rates.py [--seeds N] [--model gas_injector|jet_injector|both]
-                                             [--base-spread REL]
+                                             [--base-spread REL] [--strength K]
 
 ``--base-spread REL`` makes the data with a base model whose default free parameters differ from
 the model the diagnosis starts from (the paper's) by a seeded factor 1 + REL * U(-1, 1) each: the
-bench case, where the diagnosis must also find the base parameters.
+bench case, where the diagnosis must also find the base parameters. ``--strength K`` multiplies
+every hidden effect's size by K (weaker or stronger than the tests' moderate sizes).
 
 The data are those of tests/test_diagnose.py (gas charts at 9 and 10 bar every 0.1 ms with
 std 0.05 mg; jet coil and piston traces every 0.5 ms with std 0.02 mm), the strengths are the
@@ -58,11 +59,13 @@ def perturbed(kind, model, spread, seed):
     return model.with_params(**values)
 
 
-def rates(kind, table, model, seeds, kw, spread=0.0):
+def rates(kind, table, model, seeds, kw, spread=0.0, strength=1.0):
     extra = f", base parameters spread {100 * spread:g} % from the start" if spread else ""
+    extra += f", effect sizes x{strength:g}" if strength != 1.0 else ""
     print(f"\n{kind}: {seeds} seeds per row{extra}")
     print(f"  {'hidden effect':<26} {'ranked first':>13} {'named':>7} {'adequate after':>15} {'seconds/run':>12}")
     for effect, hidden in table.items():
+        hidden = {k: v * strength for k, v in hidden.items()}
         first = named = adequate = 0
         t0 = time.perf_counter()
         for s in range(seeds):
@@ -85,14 +88,17 @@ def main():
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--model", choices=["gas_injector", "jet_injector", "both"], default="both")
     ap.add_argument("--base-spread", type=float, default=0.0, metavar="REL")
+    ap.add_argument("--strength", type=float, default=1.0, metavar="K")
     a = ap.parse_args()
     if not 0.0 <= a.base_spread < 1.0:
         ap.error(f"--base-spread {a.base_spread} must be in [0, 1)")
+    if not a.strength > 0.0:
+        ap.error(f"--strength {a.strength} must be > 0")
     if a.model in ("jet_injector", "both"):
-        rates("jet_injector", JET, JetInjector.default(), a.seeds, {}, a.base_spread)
+        rates("jet_injector", JET, JetInjector.default(), a.seeds, {}, a.base_spread, a.strength)
     if a.model in ("gas_injector", "both"):
         rates("gas_injector", GAS, GasInjector.paper(), a.seeds,
-              {"pressures_bar": (9.0, 10.0), "injection_times_ms": GAS_TIMES}, a.base_spread)
+              {"pressures_bar": (9.0, 10.0), "injection_times_ms": GAS_TIMES}, a.base_spread, a.strength)
 
 
 if __name__ == "__main__":

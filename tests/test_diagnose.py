@@ -100,6 +100,17 @@ def test_two_hidden_effects_are_found_one_after_the_other():
     assert second.verdict["adequate_after"]
 
 
+def test_two_hidden_jet_effects_are_found_one_after_the_other():
+    data = hidden_effect_table("jet_injector", {"tip_cubic_stiffness": 2e10, "discharge_loss": 0.1}, seed=10)
+    model = JetInjector.default()
+    first = diagnose(model, data)
+    assert first.verdict["missing_effect"] == "nonlinear_tip_stiffness", first.verdict
+    assert not first.verdict["adequate_after"], "the second effect is still missing"
+    second = diagnose(model, data, with_effects=["nonlinear_tip_stiffness"])
+    assert second.verdict["missing_effect"] == "orifice_discharge", second.verdict
+    assert second.verdict["adequate_after"], second.verdict
+
+
 def _custom_table(kind, model, custom, values, seed, **kw):
     """Data from a model with a user-defined (out-of-catalogue) term switched on."""
     clean = hidden_effect_table(kind, {}, seed=seed, **kw)
@@ -120,6 +131,18 @@ def test_a_gas_effect_outside_the_catalogue_is_reported_unexplained():
     model = GasInjector.paper()
     data = _custom_table("gas_injector", model, drag, {"c": 1.5}, seed=6, **GAS_KW)
     d = diagnose(model, data, top=2)
+    assert not d.baseline["adequate"]
+    assert d.verdict["missing_effect"] is None, d.verdict
+    assert "not explained by the catalogue" in d.verdict["message"]
+
+
+def test_a_jet_effect_outside_the_catalogue_is_reported_unexplained():
+    # The coil heats during the shot: its resistance, and so its voltage drop, grows with time.
+    drift = fx.custom_effect("jet_injector", "resistance_drift", "coil_voltage", "-c * i_A * t_ms",
+                             {"c": {"null": 0.0, "lower": 0.0, "upper": 1.0}})
+    model = JetInjector.default()
+    data = _custom_table("jet_injector", model, drift, {"c": 0.03}, seed=9)
+    d = diagnose(model, data)
     assert not d.baseline["adequate"]
     assert d.verdict["missing_effect"] is None, d.verdict
     assert "not explained by the catalogue" in d.verdict["message"]

@@ -375,15 +375,22 @@ def _with_values(problem, values: dict):
     return p
 
 
-def _fit(problem, free) -> FitResult:
-    """A diagnosis fit: the model's finite-difference steps (:data:`jetcore.compare.FIT_SETTINGS`:
-    a coarse pass first on the gas chart's rugged cost), within :data:`FIT_BUDGET` and
-    :data:`FIT_TOL`."""
+def _fit(problem, free, fine_only: bool = False) -> FitResult:
+    """A diagnosis fit: the model's finite-difference passes (:data:`jetcore.compare.FIT_SETTINGS`:
+    a coarse pass first on the gas chart's rugged cost; ``fine_only`` skips it, for a start that is
+    already in its basin), each within :data:`FIT_BUDGET` and :data:`FIT_TOL`."""
     from jetcore.compare import FIT_SETTINGS
 
     kind = getattr(getattr(problem, "data", None), "model", None)
-    fd_step = FIT_SETTINGS.get(kind, {}).get("fd_step", 1e-3)
-    return fit(problem, free, fd_step=fd_step, max_calls=FIT_BUDGET, tol=FIT_TOL)
+    steps = np.atleast_1d(FIT_SETTINGS.get(kind, {}).get("fd_step", 1e-3)).tolist()
+    if fine_only:
+        steps = steps[-1:]
+    # At least two passes: a trust region that shrank on a kink (the jet's stick-slip) ends a pass
+    # by its step tolerance short of the minimum, and a fresh pass goes on (the gas chart already
+    # runs a coarse and a fine pass).
+    if len(steps) == 1:
+        steps = steps * 2
+    return fit(problem, free, fd_step=steps, max_calls=FIT_BUDGET, tol=FIT_TOL)
 
 
 def _anchors(problem, base: FitResult, base_free) -> list[Linearisation]:
@@ -451,7 +458,8 @@ def _restart_base(problem, base: FitResult, base_free, effect_fits: Sequence[Fit
         if r.cost >= base.cost:
             continue
         start = {n: v for n, v in zip(r.names, r.values) if n in names}
-        b = _fit(_with_values(problem, start), base_free)
+        # The question is only whether the base model does as well in the effect fit's basin.
+        b = _fit(_with_values(problem, start), base_free, fine_only=True)
         if b.cost < best.cost:
             best = b
     return best
