@@ -636,8 +636,8 @@ pub fn check_pressure(pressure: f64, ambient_pressure: f64) -> Result<f64, Solve
     }
     if pressure <= ambient_pressure {
         return Err(SolveError::InvalidInput(format!(
-            "pressure = {} bar is not above the ambient pressure {} bar: no gas flows out (paper 001 eq. 15 \
-             needs an absolute rail pressure above p_amb, and is exact, choked, from p_amb times the critical ratio)",
+            "pressure = {} bar is not above the ambient pressure {} bar: no gas flows out (the mass model, \
+             paper 001 eq. 15, needs an absolute rail pressure above p_amb; it is exact, choked, from 1.89 p_amb for air)",
             pressure / 1e5,
             ambient_pressure / 1e5
         )));
