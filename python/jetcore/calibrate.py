@@ -77,6 +77,10 @@ class FitResult:
     message: str
     interrupted: bool = False
     starts: list[dict] = field(default_factory=list)
+    #: The weighted residuals' Jacobian at ``values`` (the one the uncertainty comes from).
+    jacobian: Optional[np.ndarray] = None
+    #: Its relative finite-difference step.
+    jacobian_fd_step: Optional[float] = None
 
     @property
     def params(self) -> dict:
@@ -184,6 +188,16 @@ def fd_jacobian(ev: _Evaluator, x: np.ndarray, free: Sequence[FreeParameter], fd
     jac = (r[1:] - r[0][None, :]) / steps[:, None]
     jac[bad] = 0.0
     return jac.T
+
+
+def jacobian_at(problem: Problem, free: Sequence[FreeParameter], values: Sequence[float],
+                fd_step: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+    """The weighted residuals at ``values`` and their forward-difference Jacobian (:func:`fd_jacobian`,
+    one model call). Raises RuntimeError when the model fails at ``values``."""
+    x = np.asarray(values, dtype=float)
+    ev = _Evaluator(problem, [p.name for p in free], _weights(problem), None)
+    jac = fd_jacobian(ev, x, free, fd_step)
+    return ev.cached(x), jac
 
 
 def uncertainty(jac: np.ndarray, residuals: np.ndarray, names: Sequence[str], std_known: bool,
@@ -307,6 +321,7 @@ def fit(
         n_model_calls=ev.calls, seconds=time.perf_counter() - t_start, method=method, success=success,
         message=message, interrupted=interrupted,
         starts=[{"x0": s.tolist(), "cost": r_["cost"], "x": r_["x"].tolist()} for s, r_ in zip(start_points, runs)],
+        jacobian=jac, jacobian_fd_step=fd_steps[-1],
     )
 
 

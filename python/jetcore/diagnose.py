@@ -25,7 +25,7 @@ import numpy as np
 from scipy import stats
 
 from jetcore.calibrate import FitResult, FreeParameter, fit
-from jetcore.screen import Linearisation, ScoreResult, Screen, Start, linearise, score_test, screen
+from jetcore.screen import Linearisation, ScoreResult, Screen, Start, linearisation_of_fit, linearise, score_test, screen
 
 #: Significance level of every test in a diagnosis (after the multiple-testing correction).
 ALPHA = 0.01
@@ -297,8 +297,7 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
     anchors = _anchors(base_problem, base, base_free)
 
     say(f"ranking {len(cands)} candidate effects by a score test and a screen of their sizes")
-    scores = [score_test(base_problem, anchors[0], e) if anchors else None for e in cands]
-    scores = [s if s is not None else _no_score(e) for s, e in zip(scores, cands)]
+    scores = [score_test(base_problem, anchors[0], e) if anchors else ScoreResult.nothing(e.name) for e in cands]
     screens = [screen(base_problem, anchors, e) for e in cands]
     adj = holm([s.p_value for s in scores]) if scores else []
     # The screen's drop of chi^2 orders the refits (the score test only sees an effect's first-order
@@ -396,15 +395,10 @@ def _fit(problem, free, fine_only: bool = False) -> FitResult:
 def _anchors(problem, base: FitResult, base_free) -> list[Linearisation]:
     """The base model linearised at its fit and, when the fit moved, at its start (the base fit
     may have bent its parameters to mimic the missing effect; the truth may lie nearer the start)."""
-    out = [linearise(problem, base_free, base.values)]
+    out = [linearisation_of_fit(problem, base_free, base)]
     if any(abs(a - b) > 1e-12 * max(abs(a), 1.0) for a, b in zip(base.initial_values, base.values)):
         out.append(linearise(problem, base_free, base.initial_values))
     return [lin for lin in out if lin is not None]
-
-
-def _no_score(e) -> ScoreResult:
-    """The score of a candidate when the base model cannot even be linearised at its fit."""
-    return ScoreResult(e.name, 0.0, 1.0, 0.0)
 
 
 def _start_effects_in_model(problem, free, with_list):

@@ -22,6 +22,8 @@ from typing import Optional, Sequence
 import numpy as np
 from scipy import stats
 
+from jetcore.calibrate import jacobian_at
+
 #: Effect sizes the screen tries, in multiples of the effect parameter's typical size: steps of
 #: sqrt(2) from 1/2 to 8 (a refit started within ~30 % of the true size lands in its basin on the
 #: gas chart, the most rugged case; a factor 2 missed it).
@@ -30,7 +32,8 @@ SCREEN_MULTIPLES = tuple(2.0 ** (k / 2) for k in range(-2, 7))
 #: than this many of its scales (beyond it the linearisation says nothing about the model, and the
 #: point counts with its RSS before the re-fit, an upper bound of what a refit can reach).
 SCREEN_TRUST = 1.0
-#: Relative finite-difference step of the base parameters' columns (times max(|value|, scale)).
+#: Relative finite-difference step of the base parameters' columns (times max(|value|, scale)),
+#: the last step of every diagnosis fit, so a fit's own Jacobian serves.
 BASE_FD_STEP = 1e-3
 
 
@@ -72,21 +75,28 @@ class Linearisation:
 def linearise(problem, free: Sequence, values: Sequence[float]) -> Optional[Linearisation]:
     """Linearise the problem's model in the ``free`` parameters at ``values`` (one call); None
     when the model fails there."""
-    values = np.asarray(values, dtype=float)
-    names = [p.name for p in free]
-    scales = np.array([p.scale for p in free], dtype=float)
-    steps = BASE_FD_STEP * np.maximum(np.abs(values), scales)
-    upper = np.array([p.upper for p in free], dtype=float)
-    steps = np.where(values + steps > upper, -steps, steps)  # stay inside the bounds
-    thetas = np.repeat(values[None, :], 1 + len(free), axis=0)
-    thetas[1:][np.arange(len(free)), np.arange(len(free))] += steps
-    pred = np.asarray(problem.predict(names, thetas), dtype=float)
-    if not np.all(np.isfinite(pred)):
+    try:
+        residual, jac = jacobian_at(problem, free, values, BASE_FD_STEP)
+    except RuntimeError:
         return None
-    w = weights(problem)
-    jac = ((pred[1:] - pred[0][None, :]) * w[None, :] / steps[:, None]).T
-    q = np.linalg.qr(jac)[0] if len(free) else np.zeros((len(w), 0))
-    return Linearisation(names, values, scales, pred[0], (pred[0] - problem.observed) * w, jac, q)
+    return _linearisation(problem, free, values, residual, jac)
+
+
+def linearisation_of_fit(problem, free: Sequence, fitted) -> Optional[Linearisation]:
+    """The linearisation at a :class:`jetcore.calibrate.FitResult`'s values: the fit's own
+    Jacobian when it was taken with :data:`BASE_FD_STEP` (no model call), else a new one."""
+    if fitted.jacobian is None or fitted.jacobian_fd_step != BASE_FD_STEP:
+        return linearise(problem, free, fitted.values)
+    residual = (fitted.predicted - np.asarray(problem.observed, dtype=float)) * weights(problem)
+    return _linearisation(problem, free, fitted.values, residual, fitted.jacobian)
+
+
+def _linearisation(problem, free, values, residual, jac) -> Linearisation:
+    values = np.asarray(values, dtype=float)
+    predicted = np.asarray(problem.observed, dtype=float) + residual / weights(problem)
+    q = np.linalg.qr(jac)[0] if len(free) else np.zeros((len(residual), 0))
+    return Linearisation([p.name for p in free], values, np.array([p.scale for p in free], dtype=float),
+                         predicted, residual, jac, q)
 
 
 @dataclass
@@ -95,6 +105,11 @@ class ScoreResult:
     statistic: float
     p_value: float
     direction: float
+
+    @classmethod
+    def nothing(cls, effect: str) -> "ScoreResult":
+        """No evidence: the effect's sensitivity is zero or could not be computed."""
+        return cls(effect, 0.0, 1.0, 0.0)
 
 
 def score_test(problem, lin: Linearisation, effect, fd_step: float = 0.1) -> ScoreResult:
@@ -112,7 +127,7 @@ def score_test(problem, lin: Linearisation, effect, fd_step: float = 0.1) -> Sco
     thetas[np.arange(len(params)), len(lin.names) + np.arange(len(params))] += steps
     pred = np.asarray(problem.predict(names, thetas), dtype=float)
     if not np.all(np.isfinite(pred)):
-        return ScoreResult(effect.name, 0.0, 1.0, 0.0)
+        return ScoreResult.nothing(effect.name)
     je = ((pred - lin.predicted[None, :]) * weights(problem)[None, :] / steps[:, None]).T
     je_perp = lin.projected(je)
     n, n_b = len(lin.residual), len(lin.names)
@@ -122,7 +137,7 @@ def score_test(problem, lin: Linearisation, effect, fd_step: float = 0.1) -> Sco
     if len(params) == 1:
         scale = float(np.sqrt(max(h[0, 0], 0.0)))
         if scale <= 1e-12 * max(1.0, float(np.linalg.norm(je))):
-            return ScoreResult(effect.name, 0.0, 1.0, 0.0)
+            return ScoreResult.nothing(effect.name)
         z = float(g[0] / (scale * np.sqrt(sigma2)))
         # the step was taken into the allowed side, so z > 0 means the fit improves inside bounds
         p = 0.5 * float(stats.chi2.sf(z * z, 1)) if z > 0 else 1.0
