@@ -12,8 +12,8 @@ bench case, where the diagnosis must also find the base parameters. ``--strength
 every hidden effect's size by K (weaker or stronger than the tests' moderate sizes).
 
 The data are those of tests/test_diagnose.py (gas charts at 9 and 10 bar every 0.1 ms with
-std 0.05 mg; jet coil and piston traces every 0.5 ms with std 0.02 mm), the strengths are the
-effects' typical sizes (jetcore.effects.TYPICAL) times 1.5 for the gas, as in the tests.
+std 0.05 mg; jet coil and piston traces every 0.5 ms with std 0.02 mm), the strengths are
+jetcore.datasets.MODERATE_EFFECTS, as in the tests.
 """
 
 import argparse
@@ -22,31 +22,14 @@ import time
 
 import numpy as np
 
-from jetcore.datasets import hidden_effect_table
+from jetcore.datasets import MODERATE_EFFECTS, hidden_effect_table
 from jetcore.diagnose import default_free, diagnose
 from jetcore.gas import GasInjector
 from jetcore.jet import JetInjector
 
 GAS_TIMES = np.round(np.arange(1.0, 6.0 + 1e-9, 0.1), 10)
-GAS = {
-    "eddy_current_lag": {"tau_eddy_ms": 0.15},
-    "current_decay": {"tau_off_ms": 0.15},
-    "lift_saturated_flow": {"lift_saturation": 0.15},
-    "rail_pressure_drop": {"rail_compliance": 0.05},
-    "supply_droop": {"source_resistance_ohm": 2.0},
-    "gap_dependent_force": {"gap_force_gain": 0.2},
-    "asymmetric_restitution": {"xi_seat_delta": -0.15},
-    None: {},
-}
-JET = {
-    "nonlinear_tip_stiffness": {"tip_cubic_stiffness": 2e10},
-    "semi_inductance": {"semi_inductance_K": 0.05},
-    "bl_variation": {"bl_curvature": 0.004},
-    "orifice_discharge": {"discharge_loss": 0.1},
-    "orifice_distension": {"orifice_compliance": 0.01},
-    "eddy_current_lag": {"tau_eddy_ms": 0.3},
-    None: {},
-}
+GAS = {**MODERATE_EFFECTS["gas_injector"], None: {}}
+JET = {**MODERATE_EFFECTS["jet_injector"], None: {}}
 
 
 def perturbed(kind, model, spread, seed):

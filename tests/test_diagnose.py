@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from jetcore import effects as fx
-from jetcore.datasets import hidden_effect_table
+from jetcore.datasets import MODERATE_EFFECTS, hidden_effect_table
 from jetcore.diagnose import diagnose, holm, runs_test, lag1_autocorrelation
 from jetcore.gas import GasInjector
 from jetcore.jet import JetInjector
@@ -19,25 +19,8 @@ from jetcore.problems import GasProblem, JetProblem
 GAS_TIMES = np.round(np.arange(1.0, 6.0 + 1e-9, 0.1), 10)
 GAS_KW = {"pressures_bar": (9.0, 10.0), "injection_times_ms": GAS_TIMES}
 
-# Moderate strengths: each makes the base fit's chi2/dof several times the noise.
-GAS_FOUND = {
-    "eddy_current_lag": {"tau_eddy_ms": 0.15},
-    "current_decay": {"tau_off_ms": 0.15},
-    "lift_saturated_flow": {"lift_saturation": 0.15},
-    "rail_pressure_drop": {"rail_compliance": 0.05},
-    "supply_droop": {"source_resistance_ohm": 2.0},
-    # mimicked to first order by the force scale and by xi: seen only by the screen of sizes
-    "gap_dependent_force": {"gap_force_gain": 0.2},
-    "asymmetric_restitution": {"xi_seat_delta": -0.15},  # two-sided: a softer seat
-}
-JET_FOUND = {
-    "nonlinear_tip_stiffness": {"tip_cubic_stiffness": 2e10},
-    "semi_inductance": {"semi_inductance_K": 0.05},
-    "bl_variation": {"bl_curvature": 0.004},
-    "orifice_discharge": {"discharge_loss": 0.1},
-    "orifice_distension": {"orifice_compliance": 0.01},
-    "eddy_current_lag": {"tau_eddy_ms": 0.3},
-}
+GAS_FOUND = MODERATE_EFFECTS["gas_injector"]
+JET_FOUND = MODERATE_EFFECTS["jet_injector"]
 
 
 def _check_found(d, effect):

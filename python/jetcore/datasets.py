@@ -24,6 +24,31 @@ BUNDLED = {
     "jet_tip_stiffening": ("jet_injector", {"tip_cubic_stiffness": 2e10}, {"seed": 21}),
 }
 
+#: A moderate size of every catalogued effect, per model: each makes the base fit's chi2/dof
+#: several times the noise on the tests' data (gas: charts at 9 and 10 bar, 0.05 mg; jet: the
+#: default traces). The tests and ``benchmarks/diagnosis_hit_rates.py`` hide these. The gas gap
+#: force and seat restitution are mimicked to first order by the force scale and by xi, so the
+#: score test alone may miss them; the seat restitution is two-sided (here a softer seat).
+MODERATE_EFFECTS = {
+    "gas_injector": {
+        "eddy_current_lag": {"tau_eddy_ms": 0.15},
+        "current_decay": {"tau_off_ms": 0.15},
+        "lift_saturated_flow": {"lift_saturation": 0.15},
+        "rail_pressure_drop": {"rail_compliance": 0.05},
+        "supply_droop": {"source_resistance_ohm": 2.0},
+        "gap_dependent_force": {"gap_force_gain": 0.2},
+        "asymmetric_restitution": {"xi_seat_delta": -0.15},
+    },
+    "jet_injector": {
+        "nonlinear_tip_stiffness": {"tip_cubic_stiffness": 2e10},
+        "semi_inductance": {"semi_inductance_K": 0.05},
+        "bl_variation": {"bl_curvature": 0.004},
+        "orifice_discharge": {"discharge_loss": 0.1},
+        "orifice_distension": {"orifice_compliance": 0.01},
+        "eddy_current_lag": {"tau_eddy_ms": 0.3},
+    },
+}
+
 GAS_PRESSURES_BAR = (8.0, 9.0, 10.0)
 GAS_TIMES_MS = tuple(np.round(np.arange(1.0, 6.0 + 1e-9, 0.05), 10))
 GAS_STD_MG = 0.05
