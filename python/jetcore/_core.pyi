@@ -114,7 +114,7 @@ def jet_simulate(
     integrator: str = "dopri5",
     rtol: float = 1e-8,
     atol: Optional[float] = None,
-    dt_s: float = 1e-7,
+    dt_ms: float = 1e-4,
     sample_times_s: Optional[npt.NDArray[np.float64]] = None,
     record_steps: bool = True,
     energy: bool = False,
@@ -130,7 +130,7 @@ def jet_sweep_step(
     integrator: str = "dopri5",
     rtol: float = 1e-8,
     atol: Optional[float] = None,
-    dt_s: float = 1e-7,
+    dt_ms: float = 1e-4,
     parallel: bool = True,
 ) -> List[Union[Dict[str, Optional[float]], str]]: ...
 def jet_steady_state(params: Optional[Dict[str, float]] = None, voltage: float = 304.0) -> Dict[str, float]: ...

@@ -299,7 +299,7 @@ class JetInjector:
             integrator=integ,
             rtol=_real("rtol", rtol),
             atol=None if atol is None else _real("atol", atol),
-            dt_s=_real("dt_ms", dt_ms) * 1e-3,
+            dt_ms=_real("dt_ms", dt_ms),
             sample_times_s=samples,
             record_steps=samples is None,
             energy=bool(energy),
@@ -370,7 +370,7 @@ def sweep(
         integrator=_choice("integrator", integrator, INTEGRATORS),
         rtol=_real("rtol", rtol),
         atol=None if atol is None else _real("atol", atol),
-        dt_s=_real("dt_ms", dt_ms) * 1e-3,
+        dt_ms=_real("dt_ms", dt_ms),
         parallel=bool(parallel),
     )
     n_sets, n_v = len(models), len(v)

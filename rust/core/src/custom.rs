@@ -21,7 +21,7 @@ use crate::expr::Expr;
 use crate::models::gas::extra::{GasExtraTerms, GasInputs};
 use crate::models::jet::effects::{ExtraTerms, JetExtraTerms};
 use crate::models::jet::state::JetVars;
-use crate::system::State;
+use crate::hybrid::system::State;
 
 pub const GAS_SLOTS: [&str; 3] = ["needle_force", "coil_voltage", "flow_area_factor"];
 pub const GAS_VARIABLES: [&str; 8] = ["t_ms", "X", "dX", "I", "i_A", "P", "F_em", "on"];

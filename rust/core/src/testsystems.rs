@@ -9,9 +9,9 @@
 //! - Coulomb block: friction mu m g, with or without a spring.
 //! State: [x, v].
 
-use crate::contact::{Contact, ContactConfig, Forces, Motion};
+use crate::hybrid::contact::{Contact, ContactConfig, Forces, Motion};
 use crate::error::{check_range, SolveError};
-use crate::system::{Direction, EventCtx, EventOutcome, State, System};
+use crate::hybrid::system::{Direction, EventCtx, EventOutcome, State, System};
 
 /// Parameters of the test body.
 #[derive(Clone, Copy, Debug)]

@@ -1,7 +1,7 @@
 //! Integrators and the event layer against exact solutions (issue 2).
 
-use jetcore_core::contact::Motion;
-use jetcore_core::system::NoObserver;
+use jetcore_core::hybrid::contact::Motion;
+use jetcore_core::hybrid::system::NoObserver;
 use jetcore_core::testsystems::{Oscillator, OscillatorParams};
 use jetcore_core::{integrate, Direction, EventCtx, EventOutcome, Method, Observer, Options, SolveError, State, System};
 
@@ -111,7 +111,7 @@ fn bouncing_ball_impact_times_apexes_and_rest_match_the_exact_solution() {
         // is shorter than ~20 steps (v+ < 10 dt g), i.e. up to 20 dt / (1 - e) before T_inf.
         let tol = match method.fixed_step() { Some(dt) => 20.0 * dt / (1.0 - e), None => 1e-6 * t_rest };
         assert!(rest.0 <= t_rest + 1e-9 && t_rest - rest.0 < tol, "rest at {} vs {t_rest}", rest.0);
-        assert_eq!(sys.contact.motion, Motion::Resting(jetcore_core::contact::Stop::Lower));
+        assert_eq!(sys.contact.motion, Motion::Resting(jetcore_core::hybrid::contact::Stop::Lower));
         assert!(log.min_x >= -1e-12, "fell through the floor: {}", log.min_x);
         assert!(log.max_x <= h0 + 1e-9);
     }

@@ -15,19 +15,19 @@ pub fn to_py_err(e: SolveError) -> PyErr {
     }
 }
 
-/// Build a [`Method`] from the Python-facing arguments and check it.
-/// `dt` is in the model's own time unit (the caller converts from ms).
-pub fn method_from(name: &str, rtol: f64, atol: f64, dt: f64) -> PyResult<Method> {
-    let m = match name.to_ascii_lowercase().as_str() {
-        "dopri5" | "rk45" => Method::Dopri5 { rtol, atol },
-        "rk4" => Method::Rk4 { dt },
-        "euler" => Method::Euler { dt },
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "unknown integrator {other:?}; allowed: 'dopri5', 'rk4', 'euler'"
-            )))
-        }
-    };
+/// Build a [`Method`] from the Python-facing arguments and check it against the limits every
+/// model shares ([`Method::check_limits`]); `dt_ms` is the fixed step in ms.
+pub fn method_from(name: &str, rtol: f64, atol: f64, dt_ms: f64) -> PyResult<Method> {
+    let m = Method::from_name(name, finite("rtol", rtol)?, finite("atol", atol)?, finite("dt_ms", dt_ms)?)
+        .map_err(to_py_err)?;
+    m.check_limits().map_err(to_py_err)?;
+    Ok(m)
+}
+
+/// A [`Method`] for the test body, whose time unit is the caller's own: only the method's own
+/// consistency is checked ([`Method::validate`]).
+pub fn free_method_from(name: &str, rtol: f64, atol: f64, dt: f64) -> PyResult<Method> {
+    let m = Method::from_name(name, rtol, atol, dt).map_err(to_py_err)?;
     m.validate().map_err(to_py_err)?;
     Ok(m)
 }

@@ -1,14 +1,30 @@
 //! Bindings of the core's test body (harmonic oscillator, bouncing ball, Coulomb block): the
 //! exact-solution workhorse of the Python tests and the bouncing-ball demo.
 
-use crate::convert::{finite, method_from, options, to_py_err};
-use jetcore_core::record::Recorder;
+use crate::convert::{finite, free_method_from, options, to_py_err};
+use jetcore_core::hybrid::record::Recorder;
 use jetcore_core::testsystems::{Oscillator, OscillatorParams};
-use jetcore_core::{integrate, State};
+use jetcore_core::{integrate, Method, State};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+
+/// The integrators every model accepts and the limits of their numbers (the same for every
+/// model): `names`, `aliases` (alias -> name), `rtol`, `atol` (DOPRI5) and `dt_ms` (the fixed
+/// step of RK4 / Euler, ms) as (lowest, highest) allowed.
+#[pyfunction]
+fn integrators<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("names", Method::NAMES.to_vec())?;
+    let aliases = PyDict::new(py);
+    aliases.set_item("rk45", "dopri5")?;
+    d.set_item("aliases", aliases)?;
+    d.set_item("rtol", Method::RTOL_RANGE)?;
+    d.set_item("atol", Method::ATOL_RANGE)?;
+    d.set_item("dt_ms", Method::DT_MS_RANGE)?;
+    Ok(d)
+}
 
 /// Simulate the test body m x'' = -k x - c x' + force - friction between optional stops.
 /// Returns a dict of numpy arrays (t, x, v), the event log and the work counters.
@@ -43,7 +59,7 @@ fn simulate_oscillator<'py>(
     if t_end < 0.0 {
         return Err(PyValueError::new_err(format!("t_end = {t_end} must be >= 0")));
     }
-    let method = method_from(integrator, rtol, atol, dt)?;
+    let method = free_method_from(integrator, rtol, atol, dt)?;
     let samples = match &sample_times {
         Some(a) => {
             let v = crate::convert::vec1("sample_times", a)?;
@@ -91,5 +107,6 @@ fn simulate_oscillator<'py>(
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_oscillator, m)?)?;
+    m.add_function(wrap_pyfunction!(integrators, m)?)?;
     Ok(())
 }

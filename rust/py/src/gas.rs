@@ -3,9 +3,9 @@
 //! around the Rust work (`py.detach`), map errors (bad input -> ValueError / TypeError).
 //! Units at this edge: ms, bar (absolute), mg; parameter dicts in SI with the unit in the name.
 
-use crate::convert::{finite, to_py_err, vec1};
+use crate::convert::{finite, method_from, to_py_err, vec1};
 use jetcore_core::models::gas::{
-    self as gas, DimensionlessParams, GasEffects, GasInjector, GasInjectorSi, Injection, Integrator, PhysicalParams,
+    self as gas, DimensionlessParams, GasEffects, GasInjector, GasInjectorSi, Injection, PhysicalParams,
     RunConfig, SweepItem, Trajectory, GAS_EFFECTS,
 };
 use jetcore_core::Options;
@@ -93,20 +93,8 @@ fn pulse_ms(name: &str, t: f64) -> PyResult<f64> {
 
 /// Integrator from its Python name; `atol` defaults to `rtol` (the model's state is O(1)).
 pub(crate) fn run_config(integrator: &str, rtol: f64, atol: Option<f64>, dt_ms: f64, closing_horizon_ms: f64, event_samples: Option<usize>) -> PyResult<RunConfig> {
-    let rtol = finite("rtol", rtol)?;
-    let atol = finite("atol", atol.unwrap_or(rtol))?;
-    let dt_ms = finite("dt_ms", dt_ms)?;
-    let integ = match integrator.to_ascii_lowercase().as_str() {
-        "dopri5" | "rk45" => Integrator::Dopri5 { rtol, atol },
-        "euler" => Integrator::Euler { dt_ms },
-        "rk4" => Integrator::Rk4 { dt_ms },
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "unknown integrator {other:?}; allowed: 'dopri5', 'euler', 'rk4'"
-            )))
-        }
-    };
-    let mut cfg = RunConfig::with_integrator(integ);
+    let method = method_from(integrator, rtol, atol.unwrap_or(rtol), dt_ms)?;
+    let mut cfg = RunConfig::with_method(method);
     cfg.closing_horizon_ms = finite("closing_horizon_ms", closing_horizon_ms)?;
     if let Some(n) = event_samples {
         if n > 64 {

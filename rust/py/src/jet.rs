@@ -135,7 +135,7 @@ fn jet_validate_params<'py>(py: Python<'py>, params: Option<&Bound<'py, PyDict>>
 /// `event_t_s`, `event_label`, `summary`, `final_state`, `stopped_early`, `stats`, `energy`.
 #[pyfunction]
 #[pyo3(signature = (params=None, *, voltage=304.0, duration_s=0.025, trace_t_s=None, trace_v=None, t_end_s=0.035,
-    friction="regularized", integrator="dopri5", rtol=1e-8, atol=None, dt_s=1e-7, sample_times_s=None,
+    friction="regularized", integrator="dopri5", rtol=1e-8, atol=None, dt_ms=1e-4, sample_times_s=None,
     record_steps=true, energy=false, first_jet_threshold_m_s=1.0))]
 #[allow(clippy::too_many_arguments)]
 fn jet_simulate<'py>(
@@ -150,7 +150,7 @@ fn jet_simulate<'py>(
     integrator: &str,
     rtol: f64,
     atol: Option<f64>,
-    dt_s: f64,
+    dt_ms: f64,
     sample_times_s: Option<PyReadonlyArray1<'py, f64>>,
     record_steps: bool,
     energy: bool,
@@ -163,7 +163,7 @@ fn jet_simulate<'py>(
     let drive = drive_from(voltage, duration_s, tt, tv)?;
     let atol = finite("atol", atol.unwrap_or(default_atol(rtol)))?;
     let mut opts = SimOptions::new(finite("t_end", t_end_s)?, rtol);
-    opts.method = method_from(integrator, rtol, atol, dt_s)?;
+    opts.method = method_from(integrator, rtol, atol, dt_ms)?.in_time_unit(1e-3);
     opts.record_steps = record_steps;
     opts.sample_times_s = sample_times_s.as_ref().map(|a| vec1("sample_times", a)).transpose()?.unwrap_or_default();
     opts.energy_audit = energy;
@@ -231,7 +231,7 @@ fn jet_simulate<'py>(
 /// item: its summary dict (SI), or the error message (str) of that item alone.
 #[pyfunction]
 #[pyo3(signature = (param_sets, voltages, *, duration_s=0.025, t_end_s=0.035, friction="regularized",
-    integrator="dopri5", rtol=1e-8, atol=None, dt_s=1e-7, parallel=true))]
+    integrator="dopri5", rtol=1e-8, atol=None, dt_ms=1e-4, parallel=true))]
 #[allow(clippy::too_many_arguments)]
 fn jet_sweep_step<'py>(
     py: Python<'py>,
@@ -243,14 +243,14 @@ fn jet_sweep_step<'py>(
     integrator: &str,
     rtol: f64,
     atol: Option<f64>,
-    dt_s: f64,
+    dt_ms: f64,
     parallel: bool,
 ) -> PyResult<Bound<'py, PyList>> {
     let sets = param_sets.iter().map(|d| params_from(Some(d))).collect::<PyResult<Vec<_>>>()?;
     let volts = vec1("voltages", &voltages)?;
     let fr = friction_from(friction)?;
     let atol = finite("atol", atol.unwrap_or(default_atol(rtol)))?;
-    let method = method_from(integrator, rtol, atol, dt_s)?;
+    let method = method_from(integrator, rtol, atol, dt_ms)?.in_time_unit(1e-3);
     let t_end = finite("t_end", t_end_s)?;
     let solver = jetcore_core::Options::default();
     let results: Vec<Result<ShotSummary, SolveError>> =

@@ -143,7 +143,7 @@ fn jet_predict<'py>(
     custom_rows(&custom, param_sets.len())?;
     let fr = crate::jet::friction_from(friction)?;
     let atol = finite("atol", atol.unwrap_or(default_atol(rtol)))?;
-    let method = method_from(integrator, rtol, atol, 1e-3 * finite("dt_ms", dt_ms)?)?;
+    let method = method_from(integrator, rtol, atol, dt_ms)?.in_time_unit(1e-3);
     let params = param_sets.iter().map(|p| crate::jet::params_from(Some(p))).collect::<PyResult<Vec<_>>>()?;
     let extra: Vec<Option<SharedExtra>> = match &custom {
         Some((terms, names, values)) => values

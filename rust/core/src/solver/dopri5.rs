@@ -5,7 +5,7 @@
 
 use super::{Stats, Stepper};
 use crate::error::SolveError;
-use crate::system::{State, System};
+use crate::hybrid::system::{State, System};
 
 // Butcher tableau (dopri5.f, subroutine CDOPRI).
 const C2: f64 = 1.0 / 5.0;

@@ -9,7 +9,7 @@
 
 use super::{Stats, Stepper};
 use crate::error::SolveError;
-use crate::system::{State, System};
+use crate::hybrid::system::{State, System};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FixedKind {

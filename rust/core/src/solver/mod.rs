@@ -2,15 +2,15 @@
 //!
 //! A [`Stepper`] knows how to take one accepted step from (t, y) and to interpolate inside it;
 //! [`integrate`] owns everything else: time events, state events (sampled on the interpolant,
-//! located by the root finder in [`crate::events`]), resets, clean restarts, counters, the Zeno
+//! located by the root finder in [`crate::hybrid::events`]), resets, clean restarts, counters, the Zeno
 //! guard. Adding an integrator means adding one `Stepper` and one `Method` variant.
 
 pub mod dopri5;
 pub mod fixed;
 
 use crate::error::{check_positive, check_range, SolveError};
-use crate::events::{locate, EventMemory};
-use crate::system::{Direction, EventCtx, Observer, State, System};
+use crate::hybrid::events::{locate, EventMemory};
+use crate::hybrid::system::{Direction, EventCtx, Observer, State, System};
 use dopri5::Dopri5;
 use fixed::{FixedKind, FixedStep};
 
@@ -68,6 +68,29 @@ pub struct Solution<const N: usize> {
 }
 
 impl Method {
+    /// The integrator names a user may give (`"rk45"` is accepted for `"dopri5"`).
+    pub const NAMES: [&'static str; 3] = ["dopri5", "rk4", "euler"];
+    /// Allowed relative tolerance of DOPRI5, the same for every model.
+    pub const RTOL_RANGE: (f64, f64) = (1e-14, 0.1);
+    /// Allowed absolute tolerance of DOPRI5, in the model's own (scaled) state units.
+    pub const ATOL_RANGE: (f64, f64) = (1e-300, 1.0);
+    /// Allowed fixed step of RK4 and Euler at a model's edge, in milliseconds.
+    pub const DT_MS_RANGE: (f64, f64) = (1e-9, 1.0);
+
+    /// The method called `name` (case-insensitive, see [`Method::NAMES`]) with these numbers;
+    /// `dt` is in whatever time unit the caller means (see [`Method::in_time_unit`]).
+    pub fn from_name(name: &str, rtol: f64, atol: f64, dt: f64) -> Result<Method, SolveError> {
+        match name.to_ascii_lowercase().as_str() {
+            "dopri5" | "rk45" => Ok(Method::Dopri5 { rtol, atol }),
+            "rk4" => Ok(Method::Rk4 { dt }),
+            "euler" => Ok(Method::Euler { dt }),
+            other => Err(SolveError::InvalidInput(format!(
+                "unknown integrator {other:?}; allowed: {}",
+                Method::NAMES.map(|n| format!("'{n}'")).join(", ")
+            ))),
+        }
+    }
+
     /// Check the method's own numbers; the message says what is allowed.
     pub fn validate(&self) -> Result<(), SolveError> {
         match *self {
@@ -77,6 +100,31 @@ impl Method {
                 check_range("atol", atol, 0.0, f64::MAX)?;
                 Ok(())
             }
+        }
+    }
+
+    /// Check a method given at a model's edge (fixed steps in ms) against the limits that hold
+    /// for every model: [`Method::RTOL_RANGE`], [`Method::ATOL_RANGE`], [`Method::DT_MS_RANGE`].
+    pub fn check_limits(&self) -> Result<(), SolveError> {
+        match *self {
+            Method::Dopri5 { rtol, atol } => {
+                check_range("rtol", rtol, Method::RTOL_RANGE.0, Method::RTOL_RANGE.1)?;
+                check_range("atol", atol, Method::ATOL_RANGE.0, Method::ATOL_RANGE.1)?;
+            }
+            Method::Euler { dt } | Method::Rk4 { dt } => {
+                check_range("dt_ms", dt, Method::DT_MS_RANGE.0, Method::DT_MS_RANGE.1)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The same method with its fixed step converted from ms to a model's time unit
+    /// (`units_per_ms` model time units per millisecond); tolerances are unchanged.
+    pub fn in_time_unit(self, units_per_ms: f64) -> Method {
+        match self {
+            Method::Euler { dt } => Method::Euler { dt: dt * units_per_ms },
+            Method::Rk4 { dt } => Method::Rk4 { dt: dt * units_per_ms },
+            m @ Method::Dopri5 { .. } => m,
         }
     }
 

@@ -12,11 +12,11 @@
 use super::effects::GasEffects;
 use super::model::GasInjector;
 use super::output::{EventRecord, Injection, Sample, Trajectory};
-use crate::record::Recorder;
+use crate::hybrid::record::Recorder;
 use super::params::DimensionlessParams;
 use crate::error::{check_range, SolveError};
 use crate::solver::{integrate, Method, Options};
-use crate::system::{EventCtx, EventOutcome, NoObserver, Observer, State, System};
+use crate::hybrid::system::{EventCtx, EventOutcome, NoObserver, Observer, State, System};
 use rayon::prelude::*;
 
 /// A pulse-driven injector the chart procedure can run.
@@ -68,48 +68,15 @@ impl PulsedInjector<6> for GasInjector {
     }
 }
 
-/// Which integrator, with fixed steps in milliseconds (converted to model time per model).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Integrator {
-    /// Dormand-Prince 5(4); tolerances apply to the model's own (O(1)-scaled) state.
-    Dopri5 { rtol: f64, atol: f64 },
-    /// Explicit Euler (the paper's ode1) with a fixed step [ms] (paper: 1/3200 ms).
-    Euler { dt_ms: f64 },
-    /// Classical RK4 with a fixed step [ms].
-    Rk4 { dt_ms: f64 },
-}
-
-impl Integrator {
-    /// The paper's integrator: Euler at 1/3200 ms.
-    pub const PAPER_EULER: Integrator = Integrator::Euler { dt_ms: 1.0 / 3200.0 };
-
-    pub fn validate(&self) -> Result<(), SolveError> {
-        match *self {
-            Integrator::Dopri5 { rtol, atol } => {
-                check_range("rtol", rtol, 1e-14, 0.1)?;
-                check_range("atol", atol, 1e-300, 1.0)?;
-            }
-            Integrator::Euler { dt_ms } | Integrator::Rk4 { dt_ms } => {
-                check_range("dt_ms", dt_ms, 1e-9, 1.0)?;
-            }
-        }
-        Ok(())
-    }
-
-    /// The solver's method in model time units.
-    pub fn method(&self, time_per_ms: f64) -> Method {
-        match *self {
-            Integrator::Dopri5 { rtol, atol } => Method::Dopri5 { rtol, atol },
-            Integrator::Euler { dt_ms } => Method::Euler { dt: dt_ms * time_per_ms },
-            Integrator::Rk4 { dt_ms } => Method::Rk4 { dt: dt_ms * time_per_ms },
-        }
-    }
-}
+/// The paper's integrator: explicit Euler at a fixed 1/3200 ms (the step in ms, as in every
+/// [`RunConfig`]).
+pub const PAPER_EULER: Method = Method::Euler { dt: 1.0 / 3200.0 };
 
 /// How to run: integrator, solver options, and how long the closing phase may last.
 #[derive(Clone, Copy, Debug)]
 pub struct RunConfig {
-    pub integrator: Integrator,
+    /// The integrator; fixed steps in ms (converted to model time per model).
+    pub method: Method,
     pub options: Options,
     /// The needle must rest closed within this time after the pulse end [ms], else the run is
     /// an error (it would otherwise never end, e.g. xi = 1 without damping and friction).
@@ -120,7 +87,7 @@ impl Default for RunConfig {
     /// DOPRI5 with rtol = atol = 1e-8 (the state is O(1) by construction), 100 ms horizon.
     fn default() -> Self {
         RunConfig {
-            integrator: Integrator::Dopri5 { rtol: 1e-8, atol: 1e-8 },
+            method: Method::Dopri5 { rtol: 1e-8, atol: 1e-8 },
             options: Options::default(),
             closing_horizon_ms: 100.0,
         }
@@ -128,20 +95,25 @@ impl Default for RunConfig {
 }
 
 impl RunConfig {
-    /// Default options for `integrator`. Euler's interpolant is linear, and every event function
+    /// Default options for `method` (fixed steps in ms). Euler's interpolant is linear, and every event function
     /// of this model is monotone along a straight line in state space (X, 1 - X, s X', I - I_g, the
     /// release margins as monotone functions of I), so sampling interior points of an Euler step
     /// cannot find a crossing its end does not: `event_samples = 0` there (a 5x saving).
-    pub fn with_integrator(integrator: Integrator) -> Self {
+    pub fn with_method(method: Method) -> Self {
         let mut options = Options::default();
-        if let Integrator::Euler { .. } = integrator {
+        if let Method::Euler { .. } = method {
             options.event_samples = 0;
         }
-        RunConfig { integrator, options, ..RunConfig::default() }
+        RunConfig { method, options, ..RunConfig::default() }
+    }
+
+    /// The method in the model's time unit.
+    pub fn method_in(&self, time_per_ms: f64) -> Method {
+        self.method.in_time_unit(time_per_ms)
     }
 
     pub fn validate(&self) -> Result<(), SolveError> {
-        self.integrator.validate()?;
+        self.method.check_limits()?;
         check_range("closing_horizon_ms", self.closing_horizon_ms, 1e-3, 1e6)?;
         Ok(())
     }
@@ -203,7 +175,7 @@ pub fn simulate<const N: usize, S: PulsedInjector<N>>(
         }
     }
     let tpm = model.time_per_ms();
-    let method = cfg.integrator.method(tpm);
+    let method = cfg.method_in(tpm);
     let mut times: Vec<f64> = sample_times_ms.iter().map(|t| t * tpm).collect();
     times.sort_by(f64::total_cmp);
     let mut rec = Recorder::<N>::new(true, times.clone());
@@ -267,7 +239,7 @@ pub fn injected_mass_mg<const N: usize, S: PulsedInjector<N>>(
     cfg.validate()?;
     check_pulse_ms("injection_time_ms", injection_time_ms)?;
     let tpm = model.time_per_ms();
-    let method = cfg.integrator.method(tpm);
+    let method = cfg.method_in(tpm);
     let mut sys = model.clone();
     let y0 = sys.initial_state();
     let t_pulse = injection_time_ms * tpm;
@@ -302,7 +274,7 @@ impl<'a, const N: usize, S: PulsedInjector<N>> System<N> for Checkpointed<'a, N,
         self.inner.n_events()
     }
     #[inline]
-    fn event(&self, k: usize, t: f64, y: &State<N>) -> (f64, crate::system::Direction) {
+    fn event(&self, k: usize, t: f64, y: &State<N>) -> (f64, crate::hybrid::system::Direction) {
         self.inner.event(k, t, y)
     }
     fn apply_event(&mut self, k: usize, t: f64, y: &mut State<N>, ctx: &EventCtx) -> EventOutcome {
@@ -346,7 +318,7 @@ pub fn chart<const N: usize, S: PulsedInjector<N>>(
         check_pulse_ms(&format!("injection_time_ms[{k}]"), t)?;
     }
     let tpm = model.time_per_ms();
-    let method = cfg.integrator.method(tpm);
+    let method = cfg.method_in(tpm);
     // Sorted unique checkpoint times (model units).
     let mut times: Vec<f64> = pulse_ms.iter().map(|t| t * tpm).collect();
     times.sort_by(f64::total_cmp);

@@ -2,7 +2,7 @@
 //! (spec/effects.md, "What a user-defined effect is"): an extra needle force, an extra coil
 //! voltage and a flow-area factor. Absent terms are 0, 0 and 1.
 
-use crate::system::State;
+use crate::hybrid::system::State;
 
 /// What a user term may read besides (t, state): the inputs of the model at that instant.
 /// All in the model's dimensionless units (force in k x_max, voltage in V, pressure in p_amb).

@@ -19,7 +19,7 @@ pub mod si;
 #[cfg(test)]
 mod tests;
 
-pub use chart::{chart, injected_mass_mg, simulate, sweep, sweep_pressures, Integrator, PulsedInjector, RunConfig, SweepItem};
+pub use chart::{chart, injected_mass_mg, simulate, sweep, sweep_pressures, PulsedInjector, PAPER_EULER, RunConfig, SweepItem};
 pub use effects::{GasEffects, GAS_EFFECTS, RAIL_REGULATOR_TAU_MS};
 pub use extra::{GasExtraTerms, GasInputs};
 pub use model::{GasInjector, GasMode, Magnetization};

@@ -12,7 +12,7 @@
 //! - free flight, eq. 10: X'' = (g1 + g2 I)^2 - g3 P + g5 - X - 2 zeta X' - g4 s;
 //! - current with the supply on, eq. 13: I' = (1 - I - (l1 + l2 I) X') / Theta;
 //! - branches "-" (I < I_g) and "+" (I >= I_g) of Fig. 7; the switch is an event both ways;
-//! - impacts at X = 0 and X = 1, eq. 12: X'+ = -sqrt(xi) X'- ([`crate::contact::Contact`] with a
+//! - impacts at X = 0 and X = 1, eq. 12: X'+ = -sqrt(xi) X'- ([`crate::hybrid::contact::Contact`] with a
 //!   rest speed of [`REST_SPEED`] and the fixed-step rest rule of [`REST_STEPS`] steps);
 //! - Coulomb friction g4 with stick-slip (Contact's Karnopp machine);
 //! - closed-seat hold (section 3.1 and eq. 17): on the seat the release margin is
@@ -23,9 +23,9 @@
 use super::effects::{GasEffects, RAIL_REGULATOR_TAU_MS};
 use super::extra::{GasExtraTerms, GasInputs};
 use super::params::{check_pressure, BranchGroups, DimensionlessParams};
-use crate::contact::{Contact, ContactConfig, ContactEvent, Forces, Motion, Stop};
+use crate::hybrid::contact::{Contact, ContactConfig, ContactEvent, Forces, Motion, Stop};
 use crate::error::SolveError;
-use crate::system::{Direction, EventCtx, EventOutcome, State, System};
+use crate::hybrid::system::{Direction, EventCtx, EventOutcome, State, System};
 use std::sync::Arc;
 
 /// A rebound slower than this (X' units) ends a cascade of impacts (spec/gas-injector.md: ~1e-6;
@@ -539,7 +539,7 @@ impl System<6> for GasInjector {
         if let Motion::Free(_) = self.contact.motion {
             let applied = self.applied(t, y);
             dy[idx::LIFT] = v;
-            // Karnopp at release and reversal: crate::contact::Contact::acceleration.
+            // Karnopp at release and reversal: crate::hybrid::contact::Contact::acceleration.
             let f = Forces { applied, kinetic: c.g4, static_bound: c.g4, ..Forces::default() };
             dy[idx::VELOCITY] = self.contact.acceleration(&f, y[idx::LIFT], v);
         }

@@ -1,4 +1,4 @@
-//! What one injection gives back: the trajectory in SI (recorded by [`crate::record::Recorder`]
+//! What one injection gives back: the trajectory in SI (recorded by [`crate::hybrid::record::Recorder`]
 //! from the solver's observer: every accepted step end, every reset, and optional dense samples
 //! at requested times through the step interpolants) and the event log.
 

@@ -14,9 +14,9 @@ use super::chart::PulsedInjector;
 use super::model::{REST_SPEED, REST_STEPS};
 use super::output::Sample;
 use super::params::{check_pressure, CoilBranch, PhysicalParams};
-use crate::contact::{Contact, ContactConfig, ContactEvent, Forces, Motion, Stop};
+use crate::hybrid::contact::{Contact, ContactConfig, ContactEvent, Forces, Motion, Stop};
 use crate::error::SolveError;
-use crate::system::{Direction, EventCtx, EventOutcome, State, System};
+use crate::hybrid::system::{Direction, EventCtx, EventOutcome, State, System};
 
 /// The base gas injector in SI.
 #[derive(Clone, Debug)]

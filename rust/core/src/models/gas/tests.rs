@@ -3,7 +3,7 @@
 
 use super::params::{AMBIENT_AREA_GROUP, BAR, PAPER_INDUCTANCE_RATIO};
 use super::*;
-use crate::SolveError;
+use crate::{Method, SolveError};
 use std::f64::consts::PI;
 use std::sync::Arc;
 
@@ -19,7 +19,7 @@ fn pulses(from: f64, to: f64, step: f64) -> Vec<f64> {
 }
 
 fn tight() -> RunConfig {
-    RunConfig::with_integrator(Integrator::Dopri5 { rtol: 1e-10, atol: 1e-10 })
+    RunConfig::with_method(Method::Dopri5 { rtol: 1e-10, atol: 1e-10 })
 }
 
 /// A printed table value and half a unit of its last printed digit.
@@ -261,7 +261,7 @@ fn validation_names_the_parameter_its_value_and_range() {
     let e = chart(&m, &[1.0, -2.0], &RunConfig::default(), false).unwrap_err().to_string();
     assert!(e.contains("injection_time_ms[1] = -2"), "{e}");
     assert!(chart(&m, &[], &RunConfig::default(), false).is_err());
-    let e = injected_mass_mg(&m, 2.0, &RunConfig::with_integrator(Integrator::Euler { dt_ms: 0.0 })).unwrap_err();
+    let e = injected_mass_mg(&m, 2.0, &RunConfig::with_method(Method::Euler { dt: 0.0 })).unwrap_err();
     assert!(e.to_string().contains("dt_ms = 0"), "{e}");
 }
 
@@ -325,7 +325,7 @@ fn trajectories_keep_the_invariants() {
     };
     for effects in [GasEffects::none(), all_effects] {
         let m = GasInjector::new(&DimensionlessParams::paper(), &effects, P9).unwrap();
-        for (t, cfg) in [(1.0, RunConfig::default()), (2.2, RunConfig::default()), (5.0, RunConfig::with_integrator(Integrator::PAPER_EULER))] {
+        for (t, cfg) in [(1.0, RunConfig::default()), (2.2, RunConfig::default()), (5.0, RunConfig::with_method(PAPER_EULER))] {
             let inj = simulate(&m, t, &[], &cfg).unwrap();
             check_invariants(&inj, &format!("{t} ms, {effects:?}"));
             assert!(inj.choked);
@@ -361,13 +361,13 @@ fn si_and_dimensionless_forms_give_the_same_chart() {
     let ts = [1.2, 1.5, 1.7, 2.0, 2.4, 3.0, 4.0, 5.5];
     let a = chart(&dimless, &ts, &tight(), false).unwrap();
     // The SI state spans 1e-5 (kg) to 1 (A): an absolute tolerance far below the smallest scale.
-    let si_cfg = RunConfig::with_integrator(Integrator::Dopri5 { rtol: 1e-10, atol: 1e-16 });
+    let si_cfg = RunConfig::with_method(Method::Dopri5 { rtol: 1e-10, atol: 1e-16 });
     let b = chart(&si, &ts, &si_cfg, false).unwrap();
     for ((t, x), y) in ts.iter().zip(&a).zip(&b) {
         assert!((x - y).abs() < 1e-5, "{t} ms: dimensionless {x} mg vs SI {y} mg");
     }
     // Euler, the paper's way: the same to Euler's accuracy.
-    let e = RunConfig::with_integrator(Integrator::PAPER_EULER);
+    let e = RunConfig::with_method(PAPER_EULER);
     let ae = chart(&dimless, &[1.5, 5.0], &e, false).unwrap();
     let be = chart(&si, &[1.5, 5.0], &e, false).unwrap();
     for (x, y) in ae.iter().zip(&be) {
@@ -379,7 +379,7 @@ fn si_and_dimensionless_forms_give_the_same_chart() {
 fn parallel_chart_equals_serial_bit_for_bit() {
     let m = paper_model(P9);
     let ts = pulses(1.0, 6.0, 0.05);
-    for cfg in [RunConfig::default(), RunConfig::with_integrator(Integrator::PAPER_EULER)] {
+    for cfg in [RunConfig::default(), RunConfig::with_method(PAPER_EULER)] {
         let s = chart(&m, &ts, &cfg, false).unwrap();
         let p = chart(&m, &ts, &cfg, true).unwrap();
         assert!(s.iter().zip(&p).all(|(a, b)| a.to_bits() == b.to_bits()));
@@ -465,8 +465,8 @@ fn euler_at_the_paper_step_against_dopri5() {
     let m = paper_model(P9);
     let ts = pulses(1.0, 6.0, 0.05);
     let reference = chart(&m, &ts, &tight(), true).unwrap();
-    let euler = chart(&m, &ts, &RunConfig::with_integrator(Integrator::PAPER_EULER), true).unwrap();
-    let half = chart(&m, &ts, &RunConfig::with_integrator(Integrator::Euler { dt_ms: 1.0 / 6400.0 }), true).unwrap();
+    let euler = chart(&m, &ts, &RunConfig::with_method(PAPER_EULER), true).unwrap();
+    let half = chart(&m, &ts, &RunConfig::with_method(Method::Euler { dt: 1.0 / 6400.0 }), true).unwrap();
     let mut worst_bounce: f64 = 0.0;
     for k in 0..ts.len() {
         let (e, h) = (euler[k] - reference[k], half[k] - reference[k]);
@@ -535,7 +535,6 @@ impl GasExtraTerms for NoTerms {}
 #[test]
 fn user_slot_terms_enter_the_rhs() {
     let m = paper_model(P9);
-    let base = chart(&m, &[2.0, 5.0], &RunConfig::default(), false).unwrap();
     let half = m.clone().with_extra(Arc::new(HalfArea));
     let base = chart(&m, &[2.0, 5.0], &tight(), false).unwrap();
     let c = chart(&half, &[2.0, 5.0], &tight(), false).unwrap();

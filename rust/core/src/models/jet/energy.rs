@@ -31,7 +31,7 @@ use super::model::{JetInjector, JetTerms};
 use super::params::JetParams;
 use super::quadrature::GL5;
 use super::state::JetState;
-use crate::system::{Observer, State};
+use crate::hybrid::system::{Observer, State};
 
 /// Integrated energies of a shot (J).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

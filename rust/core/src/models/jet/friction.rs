@@ -8,7 +8,7 @@
 //!
 //! - [`FrictionModel::Regularized`]: eq. 5, the straight line through zero for |v| <= v_e that
 //!   meets eq. 3 at +-v_e (continuous; spec: v_e = 0.01 m/s).
-//! - [`FrictionModel::StickSlip`]: exact Coulomb stick-slip through [`crate::contact::Contact`]:
+//! - [`FrictionModel::StickSlip`]: exact Coulomb stick-slip through [`crate::hybrid::contact::Contact`]:
 //!   static bound F_C C_BF at v = 0 (the breakaway force), kinetic force the magnitude of eq. 3.
 
 use super::params::JetParams;

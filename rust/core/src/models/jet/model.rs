@@ -35,9 +35,9 @@ use super::friction::{self, FrictionModel};
 use super::orifice;
 use super::params::JetParams;
 use super::state::{self, JetState, JetVars, JET_N, PRESSURE, TIP_POS, TIP_VEL};
-use crate::contact::{Contact, ContactConfig, Forces, Motion};
+use crate::hybrid::contact::{Contact, ContactConfig, Forces, Motion};
 use crate::error::SolveError;
-use crate::system::{Direction, EventCtx, EventOutcome, System};
+use crate::hybrid::system::{Direction, EventCtx, EventOutcome, System};
 use std::sync::Arc;
 
 /// The run stops when the fluid column is shorter than this fraction of L_f.
@@ -239,7 +239,7 @@ impl JetInjector {
     }
 
     /// Tip acceleration under exact stick-slip (m/s^2); breakaway follows Karnopp's rule in
-    /// [`Contact::acceleration`](crate::contact::Contact::acceleration).
+    /// [`Contact::acceleration`](crate::hybrid::contact::Contact::acceleration).
     #[inline]
     fn stick_slip_acceleration(&self, e: &JetTerms) -> f64 {
         let v = e.x.tip_vel_m_s;

@@ -15,9 +15,9 @@ use super::params::JetParams;
 use super::quadrature::{integrate, GL3};
 use super::state::{JetState, JetVars, CURRENT, JET_N, PRESSURE, SCALE, TIP_POS, TIP_VEL};
 use crate::error::SolveError;
-use crate::record::Recorder;
+use crate::hybrid::record::Recorder;
 use crate::solver::{integrate as solve, Method, Options, Stats};
-use crate::system::{Observer, State};
+use crate::hybrid::system::{Observer, State};
 
 /// How to run a shot.
 #[derive(Clone, Debug)]

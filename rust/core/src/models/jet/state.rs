@@ -8,7 +8,7 @@
 //!
 //! Components that belong to an effect that is off keep a zero derivative (and stay at zero).
 
-use crate::system::State;
+use crate::hybrid::system::State;
 
 /// Number of state components.
 pub const JET_N: usize = 10;

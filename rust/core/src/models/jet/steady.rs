@@ -148,7 +148,7 @@ mod tests {
     use crate::models::jet::friction::FrictionModel;
     use crate::models::jet::model::JetInjector;
     use crate::models::jet::state::*;
-    use crate::system::System;
+    use crate::hybrid::system::System;
 
     /// The closed form is a fixed point of the model's own right-hand side.
     #[test]

@@ -161,7 +161,7 @@ fn invariants_hold_on_every_step_and_sample() {
             // The raw state at every step end and after every reset: P >= 0, volume monotone.
             let mut sys = m.clone();
             let y0 = sys.start(0.0);
-            let mut rec = crate::record::Recorder::<JET_N>::new(true, Vec::new());
+            let mut rec = crate::hybrid::record::Recorder::<JET_N>::new(true, Vec::new());
             crate::solver::integrate(&mut sys, 0.0, y0, 0.03, o.method, &o.solver, &mut rec).unwrap();
             assert!(rec.y.iter().all(|y| y[state::PRESSURE] >= 0.0), "{fr:?}: negative pressure at a step end");
             assert!(rec.y.windows(2).all(|w| w[1][state::DELIVERED] >= w[0][state::DELIVERED]));

@@ -11,7 +11,7 @@
 //! Forces here are in the owner's units (N for SI models, dimensionless for paper 001's form);
 //! accelerations are `force / mass`.
 
-use crate::system::{Direction, EventCtx};
+use crate::hybrid::system::{Direction, EventCtx};
 
 /// Which stop.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -1,7 +1,7 @@
 //! A generic observer that records a run: every accepted step end, every event, and the state at
 //! requested sample times taken from the step interpolants (dense output, not nearest step).
 
-use crate::system::{Observer, State};
+use crate::hybrid::system::{Observer, State};
 
 /// One logged event: time, label, state before and after the reset.
 #[derive(Clone, Debug)]

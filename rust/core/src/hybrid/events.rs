@@ -6,7 +6,7 @@
 //! event function still has its old sign there, so the reset acts on a state that has not yet
 //! passed through the stop or the threshold.
 
-use crate::system::Direction;
+use crate::hybrid::system::Direction;
 
 /// Is `g` on the post-crossing side, for a function that started at `g_start` (off zero)?
 #[inline]
