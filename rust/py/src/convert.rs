@@ -4,7 +4,8 @@ use jetcore_core::{Method, Options, SolveError, Stats};
 use numpy::PyReadonlyArray1;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use jetcore_core::models::spec::ParamSpec;
+use pyo3::types::{PyDict, PyList};
 
 /// Map a core error to a Python exception: bad input is a `ValueError`, an integration failure a
 /// `RuntimeError`; the message is the core's own.
@@ -66,4 +67,25 @@ pub fn stats_dict<'py>(py: Python<'py>, s: &Stats) -> PyResult<Bound<'py, PyDict
     d.set_item("n_rejected", s.n_rejected)?;
     d.set_item("n_events", s.n_events)?;
     Ok(d)
+}
+
+/// Parameter specs as a list of dicts: name, symbol, unit, default, lo, lo_open, hi, range,
+/// effect, doc.
+pub fn specs_list<'py>(py: Python<'py>, specs: &[ParamSpec]) -> PyResult<Bound<'py, PyList>> {
+    let out = PyList::empty(py);
+    for s in specs {
+        let d = PyDict::new(py);
+        d.set_item("name", s.name)?;
+        d.set_item("symbol", s.symbol)?;
+        d.set_item("unit", s.unit)?;
+        d.set_item("default", s.default)?;
+        d.set_item("lo", s.lo)?;
+        d.set_item("lo_open", s.lo_open)?;
+        d.set_item("hi", s.hi)?;
+        d.set_item("range", s.range_text())?;
+        d.set_item("effect", s.effect)?;
+        d.set_item("doc", s.doc)?;
+        out.append(d)?;
+    }
+    Ok(out)
 }

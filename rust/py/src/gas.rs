@@ -233,7 +233,45 @@ fn gas_with_derived_plus<'py>(py: Python<'py>, params: Option<&Bound<'py, PyDict
     pairs_dict(py, &p.to_pairs())
 }
 
-/// The effect catalogue (spec/effects.md): name, parameter, unit, null, bounds, term.
+/// Every parameter of one form (`"dimensionless"` or `"physical"`): name, paper symbol, unit,
+/// default (the paper set), allowed range, meaning and source.
+#[pyfunction]
+#[pyo3(signature = (form="dimensionless"))]
+fn gas_param_specs<'py>(py: Python<'py>, form: &str) -> PyResult<Bound<'py, PyList>> {
+    match form {
+        "dimensionless" => crate::convert::specs_list(py, &gas::specs::dimensionless_specs()),
+        "physical" => crate::convert::specs_list(py, &gas::specs::physical_specs()),
+        other => Err(PyValueError::new_err(format!("form = {other:?}; allowed: 'dimensionless', 'physical'"))),
+    }
+}
+
+/// What the flow model says at a rail pressure: the full-open mass flow of eq. 15 (X = 1) in
+/// mg/ms, whether the nozzle is choked there (eq. 15 holds) and the gas's critical pressure ratio.
+#[pyfunction]
+#[pyo3(signature = (pressure_bar, params=None, form="dimensionless"))]
+fn gas_flow_at<'py>(py: Python<'py>, pressure_bar: f64, params: Option<&Bound<'py, PyDict>>, form: &str) -> PyResult<Bound<'py, PyDict>> {
+    let p = params_from(form, params)?;
+    let pa = pressure_pa(pressure_bar)?;
+    let c = &p.conditions;
+    let d = PyDict::new(py);
+    d.set_item("full_open_rate_mg_per_ms", p.full_open_mass_flow(pa) * 1e3)?;
+    d.set_item("critical_pressure_ratio", c.gas.critical_pressure_ratio())?;
+    d.set_item("choked", pa / c.ambient_pressure >= c.gas.critical_pressure_ratio())?;
+    Ok(d)
+}
+
+/// Check effect parameters against their ranges for a parameter set (the seat restitution's
+/// range depends on xi); returns the complete effect dict.
+#[pyfunction]
+#[pyo3(signature = (effects=None, params=None, form="dimensionless"))]
+fn gas_check_effects<'py>(py: Python<'py>, effects: Option<&Bound<'py, PyDict>>, params: Option<&Bound<'py, PyDict>>, form: &str) -> PyResult<Bound<'py, PyDict>> {
+    let p = params_from(form, params)?;
+    let e = effects_from(effects)?;
+    e.validate(p.xi).map_err(to_py_err)?;
+    pairs_dict(py, &e.to_pairs())
+}
+
+/// The effect catalogue (docs/effects.md): name, parameter, unit, null, bounds, term.
 #[pyfunction]
 fn gas_effects_catalogue<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
     let l = PyList::empty(py);
@@ -444,6 +482,9 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(gas_with_fitted_minus, m)?)?;
     m.add_function(wrap_pyfunction!(gas_with_derived_plus, m)?)?;
     m.add_function(wrap_pyfunction!(gas_effects_catalogue, m)?)?;
+    m.add_function(wrap_pyfunction!(gas_param_specs, m)?)?;
+    m.add_function(wrap_pyfunction!(gas_flow_at, m)?)?;
+    m.add_function(wrap_pyfunction!(gas_check_effects, m)?)?;
     m.add_function(wrap_pyfunction!(gas_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(gas_injected_mass_mg, m)?)?;
     m.add_function(wrap_pyfunction!(gas_chart, m)?)?;

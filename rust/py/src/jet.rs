@@ -98,25 +98,10 @@ fn summary_dict<'py>(py: Python<'py>, s: &ShotSummary) -> PyResult<Bound<'py, Py
 /// Every parameter: name, paper symbol, unit, default, allowed range, effect, source.
 #[pyfunction]
 fn jet_param_specs<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
-    let out = PyList::empty(py);
-    for s in PARAM_SPECS {
-        let d = PyDict::new(py);
-        d.set_item("name", s.name)?;
-        d.set_item("symbol", s.symbol)?;
-        d.set_item("unit", s.unit)?;
-        d.set_item("default", s.default)?;
-        d.set_item("lo", s.lo)?;
-        d.set_item("lo_open", s.lo_open)?;
-        d.set_item("hi", s.hi)?;
-        d.set_item("range", s.range_text())?;
-        d.set_item("effect", s.effect)?;
-        d.set_item("doc", s.doc)?;
-        out.append(d)?;
-    }
-    Ok(out)
+    crate::convert::specs_list(py, PARAM_SPECS)
 }
 
-/// The default parameter set (spec/jet-injector.md), every effect at its null value.
+/// The default parameter set (docs/models/jet.md), every effect at its null value.
 #[pyfunction]
 fn jet_default_params<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     params_dict(py, &JetParams::default())

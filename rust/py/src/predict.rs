@@ -174,6 +174,24 @@ fn jet_predict<'py>(
     assemble(py, n_sets, n_exp, &sizes, results)
 }
 
+/// The slots and variables of user-defined terms per model ("gas_injector", "jet_injector"):
+/// {model: {"slots": [...], "variables": [...]}} (meanings in rust/core/src/custom.rs and
+/// docs/effects.md).
+#[pyfunction]
+fn custom_vocabulary<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new(py);
+    for (model, slots, vars) in [
+        ("gas_injector", &GAS_SLOTS[..], &GAS_VARIABLES[..]),
+        ("jet_injector", &JET_SLOTS[..], &JET_VARIABLES[..]),
+    ] {
+        let d = PyDict::new(py);
+        d.set_item("slots", slots.to_vec())?;
+        d.set_item("variables", vars.to_vec())?;
+        out.set_item(model, d)?;
+    }
+    Ok(out)
+}
+
 /// Compile user terms once to report errors (unknown slot or name, syntax) as a ValueError.
 #[pyfunction]
 fn check_custom_terms(model: &str, terms: Vec<(String, String)>, param_names: Vec<String>) -> PyResult<()> {
@@ -188,6 +206,7 @@ fn check_custom_terms(model: &str, terms: Vec<(String, String)>, param_names: Ve
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check_custom_terms, m)?)?;
+    m.add_function(wrap_pyfunction!(custom_vocabulary, m)?)?;
     m.add_function(wrap_pyfunction!(gas_predict, m)?)?;
     m.add_function(wrap_pyfunction!(jet_predict, m)?)?;
     Ok(())

@@ -1,3 +1,4 @@
 //! The two injector models.
 pub mod gas;
 pub mod jet;
+pub mod spec;

@@ -16,6 +16,7 @@ pub mod output;
 pub mod params;
 pub mod predict;
 pub mod si;
+pub mod specs;
 #[cfg(test)]
 mod tests;
 

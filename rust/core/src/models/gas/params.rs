@@ -16,7 +16,7 @@
 //!   e = (emf1 + emf2 i) dx/dt with emf1 = V l1 / (x_max omega_n), emf2 = R l2 / (x_max omega_n);
 //! - Theta = L omega_n / R (eq. 14).
 
-use crate::error::{check_positive, check_range, SolveError};
+use crate::error::{check_range, SolveError};
 use std::f64::consts::PI;
 
 /// One bar in Pa (Table 1 coefficients are per bar).
@@ -358,29 +358,10 @@ impl DimensionlessParams {
         Ok(p.to_dimensionless())
     }
 
-    /// Every parameter finite and in a physical range; the message names the parameter, its value
-    /// and the allowed range.
+    /// Every parameter finite and in its allowed range ([`super::specs`]); the message names the
+    /// parameter, its value and the allowed range.
     pub fn validate(&self) -> Result<(), SolveError> {
-        for (tag, b) in [("minus", &self.minus), ("plus", &self.plus)] {
-            check_range(&format!("g1_{tag}"), b.g1, 0.0, 1e3)?;
-            check_range(&format!("g2_{tag}"), b.g2, 0.0, 1e3)?;
-            check_range(&format!("l1_{tag}"), b.l1, -1e3, 1e3)?;
-            check_range(&format!("l2_{tag}"), b.l2, -1e3, 1e3)?;
-            check_range(&format!("theta_{tag}"), b.theta, 1e-6, 1e6)?;
-        }
-        check_range("zeta", self.zeta, 0.0, 100.0)?;
-        check_range("g3", self.g3, 0.0, 1e4)?;
-        check_range("g4", self.g4, 0.0, 1e4)?;
-        check_range("g5", self.g5, -1e4, 1e4)?;
-        check_range("xi", self.xi, 0.0, 1.0)?;
-        check_range("i_g", self.i_g, 1e-6, 1e6)?;
-        self.release.validate()?;
-        check_range("a_fo_m2", self.a_fo, 0.0, 1e-2)?;
-        check_range("omega_n_rad_s", self.scales.omega_n, 1.0, 1e8)?;
-        check_range("x_max_m", self.scales.x_max, 1e-7, 1e-1)?;
-        check_range("stiffness_n_per_m", self.scales.stiffness, 1e-3, 1e9)?;
-        check_range("resistance_ohm", self.scales.resistance, 1e-4, 1e5)?;
-        self.conditions.validate()
+        super::specs::check_dimensionless(self)
     }
 
     /// (name, value) pairs of every parameter, the names used by JSON, Python and the CLI.
@@ -517,30 +498,10 @@ impl PhysicalParams {
         }
     }
 
-    /// Every parameter finite and in a physical range.
+    /// Every parameter finite and in its allowed range ([`super::specs`]), and the groups it
+    /// makes in theirs (e.g. omega_n from k and M).
     pub fn validate(&self) -> Result<(), SolveError> {
-        check_range("mass_kg", self.mass, 1e-9, 1e3)?;
-        check_range("stiffness_n_per_m", self.stiffness, 1e-3, 1e9)?;
-        check_range("damping_n_s_per_m", self.damping, 0.0, 1e6)?;
-        check_range("preload_m", self.preload, -1.0, 1.0)?;
-        check_range("area_ambient_m2", self.area_ambient, 0.0, 1.0)?;
-        check_range("area_equivalent_m2", self.area_equivalent, 0.0, 1.0)?;
-        check_range("friction_n", self.friction, 0.0, 1e6)?;
-        check_range("x_max_m", self.x_max, 1e-7, 1e-1)?;
-        check_range("resistance_ohm", self.resistance, 1e-4, 1e5)?;
-        check_positive("i_g_a", self.i_g)?;
-        for (tag, b) in [("minus", &self.minus), ("plus", &self.plus)] {
-            check_range(&format!("inductance_{tag}_h"), b.inductance, 1e-9, 1e3)?;
-            check_range(&format!("c1_{tag}_sqrt_n"), b.c1, 0.0, 1e4)?;
-            check_range(&format!("c2_{tag}_sqrt_n_per_a"), b.c2, 0.0, 1e4)?;
-            check_range(&format!("emf1_{tag}_v_s_per_m"), b.emf1, -1e6, 1e6)?;
-            check_range(&format!("emf2_{tag}_ohm_s_per_m"), b.emf2, -1e6, 1e6)?;
-        }
-        check_range("xi", self.xi, 0.0, 1.0)?;
-        self.release.validate()?;
-        check_range("a_fo_m2", self.a_fo, 0.0, 1e-2)?;
-        self.conditions.validate()?;
-        // The groups must be in range too (e.g. omega_n from k and M).
+        super::specs::check_physical(self)?;
         self.to_dimensionless().validate()
     }
 
