@@ -21,10 +21,13 @@ import time
 
 import numpy as np
 
-from jetcore.compare import DEFAULT_FREE_GAS, calibrate_model
-from jetcore.gas import GasInjector
-from jetcore.problems import GasProblem
-from jetcore.synthetic import gas_chart_table
+from jetcore.fit.calibrate import calibrate_model
+from jetcore.models import registry
+from jetcore.models.gas import GasInjector
+from jetcore.models.gas.problem import GasProblem
+from jetcore.data.synthetic import table
+
+DEFAULT_FREE_GAS = registry.kind("gas_injector").default_free()
 
 GOAL_S = 1.0
 CHART_MS = np.round(np.arange(1.0, 6.0 + 1e-9, 0.05), 10)
@@ -34,7 +37,7 @@ START_OFFSET = 0.02
 
 def one_run(seed: int) -> dict:
     truth = GasInjector.paper()
-    data = gas_chart_table(truth, 9.0, CHART_MS, std_mg=STD_MG, seed=seed)
+    data = table(truth, pressures_bar=9.0, injection_times_ms=CHART_MS, std=STD_MG, seed=seed)
     names = [p.name for p in DEFAULT_FREE_GAS]
     signs = np.random.default_rng(1000 + seed).choice([-1.0, 1.0], len(names))
     values = truth.dimensionless()
@@ -49,7 +52,7 @@ def one_run(seed: int) -> dict:
 
 def model_call_ms(rows: int, repeats: int = 7) -> float:
     truth = GasInjector.paper()
-    data = gas_chart_table(truth, 9.0, CHART_MS, std_mg=STD_MG, seed=0)
+    data = table(truth, pressures_bar=9.0, injection_times_ms=CHART_MS, std=STD_MG, seed=0)
     problem = GasProblem(truth, data)
     names = [p.name for p in DEFAULT_FREE_GAS]
     x = problem.initial(names)

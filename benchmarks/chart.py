@@ -32,7 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import reference_gas as ref  # noqa: E402  (puts tests/ on sys.path, imports no jetcore)
 
-from jetcore.gas import PAPER_EULER_DT_MS, GasInjector  # noqa: E402
+from jetcore.models.gas import PAPER_EULER_DT_MS, GasInjector  # noqa: E402
 
 PRESSURE_BAR = 9.0
 TIMES_MS = np.round(1.0 + 0.05 * np.arange(101), 9)

@@ -14,10 +14,11 @@ import time
 import numpy as np
 
 from jetcore import effects as fx
-from jetcore.datasets import hidden_effect_table
-from jetcore.gas import GasInjector
-from jetcore.jet import JetInjector
-from jetcore.problems import GasProblem, JetProblem
+from jetcore.data.bundled import hidden_effect_table
+from jetcore.models.gas import GasInjector
+from jetcore.models.jet import JetInjector
+from jetcore.models.gas.problem import GasProblem
+from jetcore.models.jet.problem import JetProblem
 
 
 def median_time(f, repeat=7):

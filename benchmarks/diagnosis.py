@@ -11,12 +11,12 @@ import argparse
 import statistics
 import time
 
-from jetcore.calibrate import fit
-from jetcore.compare import FIT_SETTINGS
-from jetcore.datasets import bundled
-from jetcore.diagnose import FIT_BUDGET, FIT_TOL, default_free, diagnose
-from jetcore.gas import GasInjector
-from jetcore.problems import problem_for
+from jetcore.fit.engine import fit
+from jetcore.data.bundled import bundled
+from jetcore.diagnose import diagnose
+from jetcore.diagnose.selection import FIT_BUDGET, FIT_TOL
+from jetcore.models import registry
+from jetcore.models.gas import GasInjector
 
 
 def main():
@@ -27,8 +27,9 @@ def main():
     times, base_times = [], []
     for _ in range(a.repeat):
         t0 = time.perf_counter()
-        fit(problem_for(GasInjector.paper(), data), default_free("gas_injector"),
-            fd_step=FIT_SETTINGS["gas_injector"]["fd_step"], max_calls=FIT_BUDGET, tol=FIT_TOL)
+        kind = registry.kind("gas_injector")
+        fit(kind.problem(GasInjector.paper(), data), kind.default_free(),
+            fd_step=kind.fit_settings["fd_step"], max_calls=FIT_BUDGET, tol=FIT_TOL)
         base_times.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         d = diagnose(GasInjector.paper(), data, top=3)

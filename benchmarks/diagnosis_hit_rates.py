@@ -13,7 +13,7 @@ every hidden effect's size by K (weaker or stronger than the tests' moderate siz
 
 The data are those of tests/test_diagnose.py (gas charts at 9 and 10 bar every 0.1 ms with
 std 0.05 mg; jet coil and piston traces every 0.5 ms with std 0.02 mm), the strengths are
-jetcore.datasets.MODERATE_EFFECTS, as in the tests.
+jetcore.data.bundled.MODERATE_EFFECTS, as in the tests.
 """
 
 import argparse
@@ -22,10 +22,11 @@ import time
 
 import numpy as np
 
-from jetcore.datasets import MODERATE_EFFECTS, hidden_effect_table
-from jetcore.diagnose import default_free, diagnose
-from jetcore.gas import GasInjector
-from jetcore.jet import JetInjector
+from jetcore.data.bundled import MODERATE_EFFECTS, hidden_effect_table
+from jetcore.diagnose import diagnose
+from jetcore.models import registry
+from jetcore.models.gas import GasInjector
+from jetcore.models.jet import JetInjector
 
 GAS_TIMES = np.round(np.arange(1.0, 6.0 + 1e-9, 0.1), 10)
 GAS = {**MODERATE_EFFECTS["gas_injector"], None: {}}
@@ -38,7 +39,7 @@ def perturbed(kind, model, spread, seed):
         return model
     rng = np.random.default_rng(seed)
     values = {p.name: float(np.clip(model.params[p.name] * (1 + spread * rng.uniform(-1, 1)), p.lower, p.upper))
-              for p in default_free(kind) if p.name in model.params}
+              for p in registry.kind(kind).default_free() if p.name in model.params}
     return model.with_params(**values)
 
 

@@ -25,7 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import reference_jet as ref  # noqa: E402  (puts tests/ on sys.path, imports no jetcore)
 
-from jetcore.jet import JetInjector  # noqa: E402
+from jetcore.models.jet import JetInjector  # noqa: E402
 
 VOLTAGE_V = 304.0
 DURATION_MS = 25.0

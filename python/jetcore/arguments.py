@@ -1,0 +1,152 @@
+"""Checks of the arguments of public functions: one place for what "a number", "a time grid" or
+"one of these names" means, and for the one-line messages that say what was wrong and what is
+allowed. Every public entry point of jetcore checks its arguments here before they reach the
+Rust core.
+
+A number is a real, finite, non-bool value (numpy scalars included; an integer too large for a
+float is refused, not overflowed). Ranges are closed unless the caller says otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from typing import Any, Iterable, Optional, Sequence
+
+import numpy as np
+
+__all__ = ["short", "real", "integer", "choice", "flag", "array_1d", "times_ms", "in_range", "names"]
+
+
+def short(value: Any, width: int = 40) -> str:
+    """``repr(value)`` cut to ``width`` characters (a 400-digit number prints as a few digits)."""
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool):
+        text = str(int(value))
+        if len(text) > 15:
+            return f"{text[0]}.{text[1:4]}e+{len(text) - 1}"
+    elif isinstance(value, numbers.Real) and not isinstance(value, bool):
+        return f"{float(value):.6g}"
+    text = repr(value)
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
+def _range_text(lo: Optional[float], hi: Optional[float], lo_open: bool, hi_open: bool) -> str:
+    left = "(" if lo_open or lo is None else "["
+    right = ")" if hi_open or hi is None else "]"
+    return f"{left}{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}{right}"
+
+
+def in_range(name: str, value: float, lo: Optional[float] = None, hi: Optional[float] = None, *,
+             lo_open: bool = False, hi_open: bool = False, unit: str = "") -> float:
+    """``value`` if it lies in the range, else a ValueError naming the argument and the range."""
+    ok = (lo is None or (value > lo if lo_open else value >= lo)) and (
+        hi is None or (value < hi if hi_open else value <= hi))
+    if not ok:
+        u = f" {unit}" if unit else ""
+        raise ValueError(f"{name} = {short(value)}{u} is outside the allowed range "
+                         f"{_range_text(lo, hi, lo_open, hi_open)}{u}")
+    return value
+
+
+def real(name: str, value: Any, lo: Optional[float] = None, hi: Optional[float] = None, *,
+         lo_open: bool = False, hi_open: bool = False, unit: str = "") -> float:
+    """A real, finite number (not a bool, not a string) within the optional range, as a float."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a real number, got {short(value)} ({type(value).__name__})")
+    try:
+        v = float(value)
+    except OverflowError:
+        raise ValueError(f"{name} = {short(value)} is too large for a floating-point number") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} = {'NaN' if math.isnan(v) else v} is not a finite number")
+    return in_range(name, v, lo, hi, lo_open=lo_open, hi_open=hi_open, unit=unit)
+
+
+def integer(name: str, value: Any, lo: Optional[int] = None, hi: Optional[int] = None) -> int:
+    """An integer (not a bool, not a float) within the optional closed range."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be an integer, got {short(value)} ({type(value).__name__})")
+    v = int(value)
+    if (lo is not None and v < lo) or (hi is not None and v > hi):
+        raise ValueError(f"{name} = {short(v)} is outside the allowed range "
+                         f"[{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}]")
+    return v
+
+
+def choice(name: str, value: Any, allowed: Iterable[str], aliases: Optional[dict] = None) -> str:
+    """One of ``allowed`` (case-insensitive; ``aliases`` maps other spellings to a name)."""
+    allowed = tuple(allowed)
+    if not isinstance(value, str):
+        raise TypeError(f"{name} must be a str, one of {', '.join(map(repr, allowed))}; got {short(value)}")
+    v = value.strip().lower()
+    v = (aliases or {}).get(v, v)
+    if v not in allowed:
+        raise ValueError(f"{name} = {short(value)} is not allowed; allowed: {', '.join(map(repr, allowed))}")
+    return v
+
+
+def flag(name: str, value: Any) -> bool:
+    """A bool (numpy bools included)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be True or False, got {short(value)}")
+    return bool(value)
+
+
+def array_1d(name: str, value: Any, *, allow_scalar: bool = False, min_size: int = 1) -> np.ndarray:
+    """A contiguous 1-D float64 array of finite real numbers (no bools, no strings)."""
+    if value is None or isinstance(value, (str, bytes, bool, np.bool_)):
+        raise TypeError(f"{name} must be a 1-D sequence of real numbers, got {short(value)}")
+    if isinstance(value, np.ndarray):
+        arr = value
+    else:
+        try:
+            arr = np.asarray(value)
+        except (TypeError, ValueError, OverflowError) as exc:
+            raise TypeError(f"{name} must be a 1-D sequence of real numbers: {exc}") from None
+    if arr.dtype.kind == "b" or arr.dtype.kind not in "fiu":
+        if arr.dtype.kind == "O":
+            for k, v in enumerate(arr.ravel()):
+                real(f"{name}[{k}]", v)
+        raise TypeError(f"{name} must hold real numbers, got dtype {arr.dtype}")
+    arr = np.ascontiguousarray(arr, dtype=np.float64)
+    if arr.ndim == 0:
+        if not allow_scalar:
+            raise TypeError(f"{name} must be a 1-D sequence of numbers, got a scalar")
+        arr = arr.reshape(1)
+    if arr.ndim != 1:
+        raise TypeError(f"{name} must be 1-D, got an array of shape {arr.shape}")
+    if arr.size < min_size:
+        raise ValueError(f"{name} is empty; give at least {min_size} value{'s' if min_size > 1 else ''}")
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        raise ValueError(f"{name}[{bad[0]}] = {arr[bad[0]]} is not a finite number")
+    return arr
+
+
+def times_ms(name: str, value: Any, lo: float = 0.0, hi: float = 1e4, *, allow_scalar: bool = True,
+             increasing: bool = False) -> np.ndarray:
+    """Times in ms as a 1-D array (a scalar becomes one element), each within [lo, hi] ms."""
+    arr = array_1d(name, value, allow_scalar=allow_scalar)
+    out = np.flatnonzero((arr < lo) | (arr > hi))
+    if out.size:
+        k = out[0]
+        raise ValueError(f"{name}[{k}] = {arr[k]:g} ms is outside the allowed range [{lo:g}, {hi:g}] ms")
+    if increasing and arr.size > 1 and np.any(np.diff(arr) <= 0):
+        k = int(np.flatnonzero(np.diff(arr) <= 0)[0]) + 1
+        raise ValueError(f"{name} must be strictly increasing: {name}[{k}] = {arr[k]:g} after {arr[k - 1]:g} ms")
+    return arr
+
+
+def names(name: str, value: Any, known: Sequence[str]) -> list:
+    """A list of names, each one of ``known`` (a single str is one name)."""
+    items = [value] if isinstance(value, str) else value
+    try:
+        items = list(items)
+    except TypeError:
+        raise TypeError(f"{name} must be a name or a sequence of names, got {short(value)}") from None
+    for item in items:
+        if not isinstance(item, str):
+            raise TypeError(f"{name} must hold names (str), got {short(item)}")
+        if item not in known:
+            raise ValueError(f"{name}: unknown name {item!r}; known: {', '.join(known)}")
+    return items

@@ -1,0 +1,118 @@
+"""``jetcore diagnose`` and ``jetcore improve``: where the model fails, which effect is missing,
+add it and watch the error fall."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from jetcore.cli.common import EXIT_OK, emit, fmt, names_list, plot_path, save_model, wrote
+from jetcore.cli.data import add_data_arguments, load_data_and_model
+
+__all__ = ["add_diagnose", "add_improve"]
+
+
+def _arguments(p: argparse.ArgumentParser) -> None:
+    add_data_arguments(p)
+    p.add_argument("--with", dest="with_effects", metavar="NAME,...", help="effects already in the model")
+    p.add_argument("--free", nargs="+", metavar="NAME[=LO:HI]", help="base free parameters (default: the model's set)")
+    p.add_argument("--custom", metavar="FILE.json", help="user-defined effects (JSON list) to add to the candidates")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+
+
+def _setup(a):
+    from jetcore.fit.calibrate import parse_free
+    from jetcore.models.effects import load_custom
+
+    data, kind, model = load_data_and_model(a)
+    custom = load_custom(a.custom, data.model) if a.custom else []
+    free = [parse_free(s, model, custom) for s in a.free] if a.free else None
+    say = None if a.quiet else (lambda s: sys.stderr.write(f"  {s}\n"))
+    return data, model, custom, free, say
+
+
+def _cmd_diagnose(a) -> int:
+    from jetcore.diagnose import diagnose
+
+    data, model, custom, free, say = _setup(a)
+    d = diagnose(model, data, with_effects=names_list(a.with_effects), candidates=names_list(a.candidates) or None,
+                 free=free, custom=custom, top=a.top, progress=say)
+    out = d.to_dict()
+    if a.plot:
+        from jetcore.viz.fits import diagnosis_figure
+
+        out["plot"] = plot_path(a.plot)
+        diagnosis_figure(d, out["plot"])
+        wrote(out["plot"], getattr(a, "quiet", False))
+
+    def text(o: dict) -> str:
+        b = o["baseline"]
+        verdict = "consistent with noise" if b["adequate"] else "misfit beyond the noise"
+        lines = [f"base fit: RMS {b['rms']:.4g}, chi2/dof {fmt(b['chi2_per_dof'], 3)}, p = {fmt(b['p_value'], 3)}"
+                 f" -> {verdict}"]
+        for r in b["regions"][:6]:
+            lines.append(f"  where it fails: {r['description']}")
+        lines.append("candidate effects (score test with Holm-corrected p; chi2 drop a screen of sizes promises):")
+        for r in o["ranking"]:
+            extra = ""
+            if r["refit"]:
+                f = r["refit"]
+                extra = f"  refit: chi2/dof {fmt(f['chi2_per_dof'], 3)}, dAIC {f['delta_aic']:.1f}, " + ", ".join(
+                    f"{k} = {v:.4g}" for k, v in f["params"].items())
+            lines.append(f"  {r['effect']:<24} score {r['score']:10.3g}  p {r['p_value']:.3g}  "
+                         f"screen drop {r['screen_chi2_drop']:9.3g}{extra}")
+        lines.append(f"verdict: {o['verdict']['message']}")
+        return "\n".join(lines)
+
+    emit(out, a.json, text)
+    return EXIT_OK
+
+
+def _cmd_improve(a) -> int:
+    from jetcore.diagnose import add_effect
+
+    data, model, custom, free, say = _setup(a)
+    imp = add_effect(model, data, a.add, with_effects=names_list(a.with_effects), free=free, custom=custom, progress=say)
+    if a.out:
+        save_model(imp.model_after, a.out, a.quiet)
+    out = imp.to_dict()
+    if a.plot:
+        from jetcore.viz.fits import improvement_figure
+
+        out["plot"] = plot_path(a.plot)
+        improvement_figure(imp, out["plot"])
+        wrote(out["plot"], getattr(a, "quiet", False))
+
+    def text(o: dict) -> str:
+        b, f = o["before"], o["after"]
+        lines = [f"adding {o['effect']}: " + ", ".join(f"{k} = {v:.4g} +- {o['stderr'][k]:.2g}"
+                                                     for k, v in o["params"].items() if k in o["stderr"]),
+                 f"  chi2/dof {fmt(b['chi2_per_dof'], 3)} -> {fmt(f['chi2_per_dof'], 3)}, RMS {b['rms']:.4g} -> {f['rms']:.4g}",
+                 "  per region (RMS before -> after):"]
+        for mb, ma in zip(o["metrics_before"], o["metrics_after"]):
+            lines.append(f"    {mb['label']:<60} {mb['rms']:.4g} -> {ma['rms']:.4g}")
+        lines.append("  consistent with noise after: " + ("yes" if f["adequate"] else "no"))
+        return "\n".join(lines)
+
+    emit(out, a.json, text)
+    return EXIT_OK
+
+
+def add_diagnose(sub) -> None:
+    p = sub.add_parser("diagnose", help="where the model fails and which physical effect is missing",
+                       description="Fit the model, find where it departs from the data beyond the noise, rank every "
+                                   "candidate effect by a score test and a screen of its sizes, refit the best and "
+                                   "give a verdict (docs/effects.md).")
+    _arguments(p)
+    p.add_argument("--candidates", metavar="NAME,...", help="which effects to test (default: all for the model)")
+    p.add_argument("--top", type=int, default=3, help="how many candidates to refit fully (default 3)")
+    p.set_defaults(func=_cmd_diagnose)
+
+
+def add_improve(sub) -> None:
+    p = sub.add_parser("improve", help="add an effect, refit, and show the error fall",
+                       description="Fit the model without and with one effect and compare them region by region.")
+    _arguments(p)
+    p.add_argument("--add", required=True, metavar="NAME", help="the effect to add")
+    p.add_argument("--out", metavar="FITTED.json", help="write the improved model's parameters")
+    p.set_defaults(func=_cmd_improve)

@@ -1,0 +1,80 @@
+"""Add an effect and watch the error fall: the model fitted without and with one effect, compared
+region by region (:func:`add_effect`, :class:`Improvement`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Optional, Sequence
+
+from jetcore._json import json_safe
+from jetcore.diagnose import selection as sel
+from jetcore.diagnose.regions import region_dicts, residual_analysis
+from jetcore.diagnose.screen import screen
+from jetcore.diagnose.statistics import ALPHA
+from jetcore.fit.compare import check_data
+from jetcore.fit.engine import FitResult
+from jetcore.fit.metrics import breakdown
+
+__all__ = ["Improvement", "add_effect"]
+
+
+@dataclass
+class Improvement:
+    """Before/after of adding one effect: fits, metrics per region, and the improved model."""
+
+    effect: str
+    before: FitResult
+    after: FitResult
+    model_before: object
+    model_after: object
+    problem: object
+    metrics_before: list
+    metrics_after: list
+    diagnosis_before: dict
+    diagnosis_after: dict
+
+    def to_dict(self) -> dict:
+        def clean(res):
+            return {k: v for k, v in res.items() if k not in ("regions", "normalized_residuals")} | {
+                "regions": region_dicts(res["regions"])}
+        return json_safe({"effect": self.effect, "params": self.after.params, "stderr": self.after.stderrs,
+                "before": clean(self.diagnosis_before), "after": clean(self.diagnosis_after),
+                "metrics_before": self.metrics_before, "metrics_after": self.metrics_after})
+
+
+def add_effect(model, data, effect: str, *, with_effects: Sequence[str] = (), free=None, custom: Sequence = (),
+               alpha: float = ALPHA, progress: Optional[Callable[[str], None]] = None,
+               problem_kw: Optional[dict] = None) -> Improvement:
+    """Fit the model without and with ``effect`` (both with ``with_effects``) and compare them
+    region by region."""
+    kind = check_data(model, data)
+    say = progress or (lambda s: None)
+    free = list(kind.default_free() if free is None else free)
+    custom = list(custom)
+    with_list = [kind.effect(n, custom) for n in with_effects]
+    new = kind.effect(effect, custom)
+    base_free = free + [p.free() for e in with_list for p in e.params]
+    problem = sel.start_effects_in_model(kind.problem(model, data, custom=custom, **(problem_kw or {})), free, with_list)
+    say(f"fitting without {effect}")
+    before = sel.fit_for_diagnosis(problem, base_free)
+    say(f"fitting with {effect}")
+    fitted = problem.with_values(dict(zip(before.names, before.values)))
+    after, prob_with = sel.fit_with_effect(fitted, base_free, new, screen(fitted, sel.anchors(fitted, before, base_free), new),
+                                        alpha)
+    before = sel.restart_base(problem, before, base_free, [after])  # the error must fall by the effect alone
+    res_b = residual_analysis(problem, before.predicted, len(base_free), alpha)
+    res_a = residual_analysis(prob_with, after.predicted, len(base_free) + len(new.params), alpha)
+    say(f"chi2/dof {sel.fmt(res_b['chi2_per_dof'])} -> {sel.fmt(res_a['chi2_per_dof'])}, "
+        f"RMS {res_b['rms']:.4g} -> {res_a['rms']:.4g}")
+
+    def regions(pred):
+        frame = problem.frame.iloc[problem.rows].copy()
+        frame["predicted"] = pred
+        return breakdown(frame)
+
+    model_before = problem.model_with(before.names, before.values)
+    model_after = prob_with.model_with(after.names, after.values)
+    return Improvement(effect, before, after, model_before, model_after, prob_with, regions(before.predicted),
+                       regions(after.predicted), res_b, res_a)
+
+

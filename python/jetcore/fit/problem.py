@@ -1,0 +1,200 @@
+"""A model next to a measurement table: every measured row predicted for any number of parameter
+vectors in one parallel Rust call.
+
+:class:`Problem` is everything the fit engine, the comparison and the diagnosis ask of such a
+pair; :class:`ModelProblem` implements it for every model, and each model's kind adds the part
+that is its own (which rows it predicts, in which order the core returns them, how the core is
+called: ``jetcore.models.gas.problem``, ``jetcore.models.jet.problem``).
+
+Free parameters are named as the model names them (base parameters, effect parameters) or as a
+user-defined effect's parameters (:class:`jetcore.models.effects.CustomEffect`), whose values
+the problem keeps itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Dict, List, Mapping, Optional, Protocol, Sequence
+
+import numpy as np
+
+__all__ = ["Layout", "FitProblem", "Problem", "ModelProblem", "FIT_RTOL"]
+
+#: Tight default tolerance for fits: finite differences must see the parameters, not the steps.
+FIT_RTOL = 1e-8
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The data's natural order, for structure tests, regions and figures: each observation's
+    group (one chart per pressure, one trace per experiment and quantity), its coordinate within
+    the group, and each group's axis label."""
+
+    groups: np.ndarray
+    coords: np.ndarray
+    axis: Mapping[str, str]
+
+
+class FitProblem(Protocol):
+    """What the fit engine needs (:func:`jetcore.fit.engine.fit`): observations, their std, and
+    predictions of many parameter vectors. A ``first_error()`` method, where present, says why
+    a prediction failed."""
+
+    observed: np.ndarray
+    std: Optional[np.ndarray]  # None when any std is unknown
+
+    def predict(self, names: Sequence[str], thetas: np.ndarray) -> np.ndarray:
+        """(k, n_free) parameter rows -> (k, n_obs) predictions; rows that fail are NaN."""
+
+    def initial(self, names: Sequence[str]) -> np.ndarray:
+        """The current values of the named parameters."""
+
+
+class Problem(FitProblem, Protocol):
+    """What a comparison and a diagnosis need from a model + data pair, besides a fit's needs."""
+
+    kind: str
+    data: Any
+    frame: Any  # the data's frame (all rows)
+    rows: np.ndarray  # the frame rows that are predicted (model inputs left out), in frame order
+    quantity: np.ndarray
+    custom: list
+    custom_values: Dict[str, float]
+    last_errors: List[Optional[str]]
+
+    def value_of(self, name: str) -> float: ...
+
+    def first_error(self) -> Optional[str]:
+        """Why the last prediction failed (None when every row worked)."""
+
+    def with_values(self, values: Mapping[str, float]) -> "Problem":
+        """The same data with some parameters set (model ones through the model)."""
+
+    def with_model(self, model) -> "Problem": ...
+
+    def model_with(self, names: Sequence[str], values: Sequence[float]): ...
+
+    def predict_at(self, names: Sequence[str] = (), values: Sequence[float] = ()) -> np.ndarray: ...
+
+    def layout(self) -> Layout: ...
+
+
+class ModelProblem:
+    """The part of a :class:`Problem` every model shares: observed values, std, user-defined
+    effects, and the prediction of many parameter vectors with per-row errors.
+
+    A model's subclass sets ``kind`` and implements ``_build`` (sets ``rows``, the frame rows it
+    predicts in frame order, and ``_inverse``, where the core's output for each of those rows
+    is), ``_run(models, customs) -> (predictions, errors)`` and ``layout``."""
+
+    kind: str = ""
+
+    def __init__(self, model, data, *, custom: Sequence = (), integrator: str = "dopri5",
+                 rtol: float = FIT_RTOL, parallel: bool = True, **options):
+        self.model = model
+        self.data = data
+        self.custom = list(custom)
+        self.custom_values = {p.name: p.null for c in self.custom for p in c.params}
+        self.integrator, self.rtol, self.parallel = integrator, float(rtol), bool(parallel)
+        self.options = dict(options)
+        self.frame = data.frame
+        self.last_errors: List[Optional[str]] = []
+        self._build()
+        std = self.frame["std"].to_numpy(dtype=float)[self.rows]
+        self.observed = self.frame["value"].to_numpy(dtype=float)[self.rows]
+        self.std = std if np.all(np.isfinite(std) & (std > 0)) else None
+        self.quantity = self.frame["quantity"].to_numpy()[self.rows]
+
+    # -- what a model's subclass provides ------------------------------------------------------
+    def _build(self) -> None:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _run(self, models: list, customs: list):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def layout(self) -> Layout:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    # -- the Problem protocol ------------------------------------------------------------------
+    def initial(self, names: Sequence[str]) -> np.ndarray:
+        return np.array([self.value_of(n) for n in names], dtype=float)
+
+    def value_of(self, name: str) -> float:
+        if name in self.custom_values:
+            return float(self.custom_values[name])
+        return float(self.model.value_of(name))
+
+    def predict(self, names: Sequence[str], thetas: np.ndarray) -> np.ndarray:
+        """Predictions for each row of ``thetas``; a row whose parameters the model refuses, or
+        whose run fails, is NaN and its message is in ``last_errors`` (one entry per row, None
+        where it worked; refreshed by every call)."""
+        thetas = np.atleast_2d(np.asarray(thetas, dtype=float))
+        if thetas.shape[1] != len(names):
+            raise ValueError(f"{thetas.shape[1]} values per row for {len(names)} names")
+        errors: List[Optional[str]] = [None] * len(thetas)
+        models, customs = [], []
+        for k, row in enumerate(thetas):
+            try:
+                models.append(self._model_at(names, row))
+            except (ValueError, TypeError) as err:  # out of the model's range: this row fails
+                models.append(None)
+                errors[k] = str(err)
+            customs.append(self._custom_at(names, row))
+        good = [i for i, m in enumerate(models) if m is not None]
+        out = np.full((len(models), len(self.rows)), np.nan)
+        if good:
+            pred, run_errors = self._run([models[i] for i in good], [customs[i] for i in good])
+            out[good] = pred[:, self._inverse]
+            for i, e in zip(good, run_errors):
+                errors[i] = e
+        self.last_errors = errors
+        return out
+
+    def first_error(self) -> Optional[str]:
+        """The first error message of the last :meth:`predict` call, if any row failed."""
+        return next((e for e in self.last_errors if e), None)
+
+    def with_model(self, model) -> "ModelProblem":
+        """The same data and settings with another model (user-defined values kept)."""
+        p = type(self)(model, self.data, custom=self.custom, integrator=self.integrator, rtol=self.rtol,
+                       parallel=self.parallel, **self.options)
+        p.custom_values.update(self.custom_values)
+        return p
+
+    def with_values(self, values: Mapping[str, float]) -> "ModelProblem":
+        """The problem with some parameters set: model parameters through the model, the
+        user-defined ones in the problem's own table."""
+        own = {k: float(v) for k, v in values.items() if k not in self.custom_values}
+        p = self.with_model(self.model.with_params(**own) if own else self.model)
+        p.custom_values.update({k: float(v) for k, v in values.items() if k in self.custom_values})
+        return p
+
+    def model_with(self, names: Sequence[str], values: Sequence[float]):
+        return self._model_at(names, values)
+
+    def predict_at(self, names: Sequence[str] = (), values: Sequence[float] = ()) -> np.ndarray:
+        return self.predict(list(names), np.array([list(values)], dtype=float).reshape(1, len(names)))[0]
+
+    # -- helpers -------------------------------------------------------------------------------
+    def _model_at(self, names: Sequence[str], values: Sequence[float]):
+        own = {n: float(v) for n, v in zip(names, values) if n not in self.custom_values}
+        return self.model.with_params(**own) if own else self.model
+
+    def _custom_at(self, names: Sequence[str], values: Sequence[float]) -> dict:
+        cv = dict(self.custom_values)
+        cv.update({n: float(v) for n, v in zip(names, values) if n in self.custom_values})
+        return cv
+
+    def _custom_arg(self, customs: list):
+        """The user-defined terms as the core takes them: (terms, names, values per set)."""
+        if not self.custom:
+            return None
+        terms = [(c.slot, c.expression) for c in self.custom]
+        names = [p.name for c in self.custom for p in c.params]
+        return (terms, names, [[cv[n] for n in names] for cv in customs])
+
+    def _order(self, order: Sequence[int]) -> None:
+        """Set ``rows`` (frame order) and ``_inverse`` from the row order the core returns."""
+        self.rows = np.array(sorted(order), dtype=int)
+        pos = {r: i for i, r in enumerate(order)}
+        self._inverse = np.array([pos[r] for r in self.rows], dtype=int)

@@ -1,0 +1,64 @@
+"""A jet-injector model next to a jet-injector measurement table (:class:`JetProblem`):
+``coil_position``, ``piston_position`` and ``jet_speed`` samples of each experiment's shot,
+driven by its measured ``voltage`` trace when present, else by its step; every experiment of
+every parameter set in one parallel Rust call."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from jetcore import _core
+from jetcore.fit.problem import Layout, ModelProblem
+from jetcore.models.jet.injector import friction_model
+from jetcore.models.jet.schema import QUANTITIES
+
+__all__ = ["JetProblem"]
+
+
+class JetProblem(ModelProblem):
+    """A jet-injector model next to jet-injector trace measurements; ``friction`` is
+    'regularized' (paper eq. 5) or 'stick-slip'. Per predicted row it has ``time_ms`` and
+    ``experiment``."""
+
+    kind = "jet_injector"
+
+    def __init__(self, model, data, *, friction: str = "regularized", **kw):
+        super().__init__(model, data, friction=friction_model(friction), **kw)
+
+    @property
+    def friction(self) -> str:
+        return self.options["friction"]
+
+    def _build(self) -> None:
+        f = self.frame
+        q = f["quantity"].to_numpy()
+        inputs = [n for n, s in QUANTITIES.items() if s.is_input]
+        experiment = f["experiment"].to_numpy()
+        order, self.experiments = [], []
+        for exp in self.data.experiments():
+            rows = np.flatnonzero((experiment == exp) & ~np.isin(q, inputs))
+            if len(rows) == 0:
+                continue
+            obs = [(q[r], float(f["time_ms"].iat[r])) for r in rows]
+            e = {"observations": obs, "t_end_ms": max(max(t for _, t in obs), 1e-3)}
+            v = self.data.voltage_trace(exp)
+            if v is not None:
+                e["trace_t_ms"], e["trace_V"] = list(map(float, v.time_ms)), list(map(float, v.value))
+            else:
+                c = self.data.conditions(exp)
+                e["step_voltage_V"], e["step_duration_ms"] = float(c["step_voltage_V"]), float(c["step_duration_ms"])
+            self.experiments.append(e)
+            order += list(rows)
+        self._order(order)
+        self.time_ms = f["time_ms"].to_numpy(dtype=float)[self.rows]
+        self.experiment = experiment[self.rows]
+
+    def _run(self, models, customs):
+        return _core.jet_predict([m.all_params() for m in models], self.experiments, friction=self.friction,
+                                 integrator=self.integrator, rtol=self.rtol, custom=self._custom_arg(customs),
+                                 parallel=self.parallel)
+
+    def layout(self) -> Layout:
+        """One trace per experiment and quantity, over time since the drive started."""
+        groups = np.array([f"{e}, {q}" for e, q in zip(self.experiment, self.quantity)])
+        return Layout(groups, self.time_ms, {g: "time [ms]" for g in groups})
