@@ -210,6 +210,20 @@ def test_eqs_18_21_match_jetcore(minus):
     assert der.plus.g1 / ref.plus.g1 == pytest.approx(3.3306 / 3.34, abs=1e-4)
 
 
+def test_at_supply_voltage_matches_jetcore():
+    ref = gas.at_supply_voltage(gas.PAPER, 12.0)
+    ours = _core.gas_at_supply_voltage(_core.gas_paper_params(), 12.0)
+    np.testing.assert_allclose(_branches(_core_dict(ref)), _branches(ours), rtol=1e-13, atol=0)
+    assert ref.I_g == pytest.approx(ours["i_g"], rel=1e-14)
+    back = gas.at_supply_voltage(ref, 13.0)  # and back again
+    np.testing.assert_allclose(_branches(_core_dict(back)), _branches(_core_dict(gas.PAPER)),
+                               rtol=1e-14, atol=0)
+    # The same injector at 12 V in both.
+    assert gas.injected_mass_mg(4.5, 9.0, params=ref) == pytest.approx(
+        GasInjector.paper(supply_voltage_v=12.0).injected_mass_mg(4.5, 9.0, rtol=1e-10),
+        abs=SMOOTH_TOL_MG)
+
+
 def test_perturbed_base_parameters_match_jetcore():
     # The benchmark perturbs base parameters that jetcore's fits keep fixed: every one of them
     # enters the reference as jetcore reads it (a dimensionless set taken as it is).

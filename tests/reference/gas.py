@@ -65,7 +65,8 @@ set follows the "-" set with L+/L- = 2.60 / 11.0 (Table 2) and I_g fixed).
 
 Public API: :class:`GasParams`, :func:`simulate`, :func:`injected_mass_mg`, :func:`chart`,
 :func:`full_open_rate_mg_per_ms`, :func:`release_current_A`, :func:`derived_plus`,
-:func:`with_fitted_minus`, :data:`EFFECT_PARAMS`, :data:`RAIL_REGULATOR_TAU_MS`.
+:func:`with_fitted_minus`, :func:`at_supply_voltage`, :data:`EFFECT_PARAMS`,
+:data:`RAIL_REGULATOR_TAU_MS`.
 """
 
 from __future__ import annotations
@@ -90,6 +91,7 @@ __all__ = [
     "release_current_A",
     "derived_plus",
     "with_fitted_minus",
+    "at_supply_voltage",
     "EFFECT_PARAMS",
     "RAIL_REGULATOR_TAU_MS",
     "PAPER_INDUCTANCE_RATIO",
@@ -145,8 +147,10 @@ class GasParams:
 
     The dimensionless groups are those of the supply voltage ``supply_voltage_V``; that voltage
     and ``resistance_ohm`` only set the current scale V/R (I_g, I0 and the reported current in
-    A, and R_s / R of ``supply_droop``). Every field may be changed (``dataclasses.replace``);
-    :func:`with_fitted_minus` changes the fitted "-" groups with the "+" set following them.
+    A, and R_s / R of ``supply_droop``): changing them alone does not recompute the groups
+    (:func:`at_supply_voltage` does, for the same injector at another voltage). Every field
+    may be changed (``dataclasses.replace``); :func:`with_fitted_minus` changes the fitted "-"
+    groups with the "+" set following them.
     """
 
     f_n_Hz: float = 109.0  # Table 5 natural frequency -> omega_n = 2 pi f_n
@@ -279,6 +283,25 @@ def with_fitted_minus(params: GasParams, g2_minus: float, theta_minus: float, l2
         theta=follow(p.theta, m.theta, m_new.theta),
     )
     return replace(params, minus=m_new, plus=p_new)
+
+
+def at_supply_voltage(params: GasParams, supply_voltage_V: float) -> GasParams:
+    """The same physical injector at another supply voltage V': the groups that contain V are
+    recomputed, the others stay. From eq. 11, gamma2 = c2 (V/R) / sqrt(k x_max) grows with V;
+    from eq. 13 written in SI (L di/dt = V - R i - (e1 + e2 i) dx/dt, divided by V with
+    I = i R / V), lambda1 = e1 x_max omega_n / V falls with V and lambda2 = e2 x_max omega_n / R
+    does not change; I_g = i_g R / V follows from ``i_g_A`` itself. The release law (eq. 17, in
+    A) and everything else stay. Use it for data at another voltage: jetcore reads a
+    ``supply_voltage_V`` condition the same way (its groups go through the physics)."""
+    v = float(supply_voltage_V)
+    if not (math.isfinite(v) and v > 0.0):
+        raise ValueError(f"supply_voltage_V = {supply_voltage_V!r}: must be > 0")
+    k = v / params.supply_voltage_V
+
+    def scale(b: Branch) -> Branch:
+        return replace(b, g2=b.g2 * k, l1=b.l1 / k)
+
+    return replace(params, supply_voltage_V=v, minus=scale(params.minus), plus=scale(params.plus))
 
 
 @dataclass(frozen=True)

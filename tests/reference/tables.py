@@ -80,7 +80,10 @@ def gas_chart_table(
     (pressure, injection time), pressure-major, experiments ``p9_000, p9_001, ...``.
 
     ``params``: a :class:`reference.gas.GasParams` (default: the paper set, no effect); its
-    ``supply_voltage_V`` and ``temperature_K`` fill those condition columns. ``std_mg``: the
+    ``supply_voltage_V`` and ``temperature_K`` fill those condition columns. For data at another
+    supply voltage pass ``gas.at_supply_voltage(params, V)`` (the groups of that voltage):
+    jetcore recomputes its groups from a ``supply_voltage_V`` condition the same way, whereas
+    setting ``supply_voltage_V`` alone only changes the current scale. ``std_mg``: the
     scatter [mg], a number, one value per row, or a callable of the noiseless masses.
     ``max_workers``: processes that run the pulses in parallel (1 = in this process).
     ``rtol``, ``atol``: the reference's solver tolerances.
