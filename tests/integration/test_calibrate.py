@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from jetcore.fit import engine
-from jetcore.fit.engine import fd_jacobian, fit, uncertainty
+from jetcore.fit.engine import fd_jacobian, fit
 from jetcore.fit.parameters import FreeParameter
 from jetcore.fit.calibrate import calibrate_model
 from jetcore.models import registry

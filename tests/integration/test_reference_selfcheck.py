@@ -9,16 +9,10 @@ closed-form sliding steady state of the jet injector, and the spec's independent
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
-
-_TESTS = Path(__file__).resolve().parent
-if str(_TESTS) not in sys.path:
-    sys.path.insert(0, str(_TESTS))
 
 from reference import gas, jet  # noqa: E402
 

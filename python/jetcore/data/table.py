@@ -26,14 +26,14 @@ frame exactly.
 from __future__ import annotations
 
 import os
-from typing import Any, Callable, Iterable, NamedTuple, Optional, Union
+from typing import Callable, Iterable, NamedTuple, Optional, Union
 
 import numpy as np
 import pandas as pd
 
 from jetcore.data import schema
 from jetcore.data.csv_io import check_header, format_extra, format_numbers, read_table, write_table
-from jetcore.data.schema import STANDARD, MeasurementError
+from jetcore.data.schema import STANDARD
 from jetcore.data.validate import validate
 
 __all__ = ["Measurements", "Trace", "load"]

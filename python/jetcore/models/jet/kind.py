@@ -5,7 +5,7 @@ layout, and how a table becomes a prediction problem. docs/models/jet.md explain
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
+from typing import Any, Dict, List, Mapping, Sequence, Union
 
 import numpy as np
 

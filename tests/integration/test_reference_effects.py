@@ -21,22 +21,16 @@ tiny difference in an impact time is amplified by the following bounces).
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import fields, replace
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-_TESTS = Path(__file__).resolve().parent
-if str(_TESTS) not in sys.path:
-    sys.path.insert(0, str(_TESTS))
-
 from reference import gas, jet, tables  # noqa: E402
 
 import jetcore._core as _core  # noqa: E402
-from jetcore.gas import GasInjector  # noqa: E402
-from jetcore.jet import JetInjector  # noqa: E402
+from jetcore.models.gas import GasInjector  # noqa: E402
+from jetcore.models.jet import JetInjector  # noqa: E402
 
 # Moderate effect sizes (one at a time).
 GAS_EFFECTS = dict(
