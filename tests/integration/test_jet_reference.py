@@ -1,5 +1,5 @@
 """The Rust jet-injector model against the independent pure-Python reference
-(tests/reference/jet.py: scipy DOP853, written from the paper and the spec only). Same
+(tests/reference/jet.py: scipy DOP853, written from the paper and this project's reading of it only). Same
 equations (eq. 8 exactly: laminar_jet_speed_m_s = 0; and the default blend, which differs
 from eq. 8 by < 1e-6 above 1 kPa), regularised friction, C_BF = 1.1."""
 

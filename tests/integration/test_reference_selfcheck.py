@@ -3,7 +3,7 @@
 The references are the cross-check for the Rust models, so they are checked here against what
 can be derived by hand from the papers and the spec: closed-form release times, the full-open
 flow rate, the hold limit of the closed-seat rule, the exact volume invariant of eq. 7, the
-closed-form sliding steady state of the jet injector, and the spec's independent numbers.
+closed-form sliding steady state of the jet injector, and the independent numbers of docs/models/jet.md.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import pytest
 from reference import gas, jet  # noqa: E402
 
 # ---------------------------------------------------------------------------------------------
-# Gas injector (paper 001, spec/gas-injector.md)
+# Gas injector (paper 001, docs/models/gas.md)
 # ---------------------------------------------------------------------------------------------
 
 # Spec numbers, written out here so that the checks do not reuse the module's own arithmetic.
@@ -187,7 +187,7 @@ def test_gas_rejects_invalid_input(kwargs):
 
 
 # ---------------------------------------------------------------------------------------------
-# Jet injector (paper 000, spec/jet-injector.md)
+# Jet injector (paper 000, docs/models/jet.md)
 # ---------------------------------------------------------------------------------------------
 
 

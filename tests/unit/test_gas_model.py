@@ -13,7 +13,7 @@ from jetcore import _core
 from jetcore.models.gas import GasInjector
 from jetcore.models.gas.injector import EFFECT_PARAMETERS as EFFECTS
 
-FULL_OPEN_9BAR_MG_PER_MS = 4.2503  # A_FO p f(nu) / sqrt(R' T), spec/gas-injector.md
+FULL_OPEN_9BAR_MG_PER_MS = 4.2503  # A_FO p f(nu) / sqrt(R' T), docs/models/gas.md
 PAPER = GasInjector.paper()
 
 

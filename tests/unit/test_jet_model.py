@@ -23,7 +23,7 @@ PAPER_SUMMARY_KEYS = {
 
 @pytest.mark.parametrize("friction", ["regularized", "stick-slip"])
 def test_paper_step_response(friction):
-    """spec/jet-injector.md: 304 V / 25 ms -> steady ~180 m/s, peak ~205 m/s at ~4 ms, ~36 A,
+    """docs/models/jet.md: 304 V / 25 ms -> steady ~180 m/s, peak ~205 m/s at ~4 ms, ~36 A,
     ~13 mm of stroke in 25 ms."""
     r = JetInjector().simulate(voltage=304, duration_ms=25, friction=friction)
     s = r.summary()

@@ -1,4 +1,4 @@
-"""Measurement tables (spec/measurements.md): loading, validation errors, round trip."""
+"""Measurement tables (docs/measurements.md): loading, validation errors, round trip."""
 
 import csv
 import math
@@ -43,7 +43,7 @@ def load_text(tmp_path, text):
 
 
 # ---------------------------------------------------------------------------------------------
-# The spec example and the accessors
+# The documented example and the accessors
 
 
 def test_spec_example_loads(tmp_path):
@@ -295,6 +295,8 @@ MALFORMED = [
      2, "std", "not a number"),
     ("negative std", GAS_HEADER + "\n" + GAS_OK_1 + "\n"
      + "gas_injector,e2,9,1,injected_mass,,1,-0.1\n", 3, "std", "negative"),
+    ("zero std", GAS_HEADER + "\n" + GAS_OK_1 + "\n"
+     + "gas_injector,e2,9,1,injected_mass,,1,0\n", 3, "std", "must be > 0"),
     ("nan std", GAS_HEADER + "\n" + "gas_injector,e1,9,1,injected_mass,,1,nan\n",
      2, "std", "NaN"),
     ("non-numeric time", GAS_HEADER + "\n" + "gas_injector,e1,9,1,current,0.1s,1,\n",
@@ -407,7 +409,7 @@ def test_multiline_quoted_extra_cell_keeps_line_numbers(tmp_path):
 # Round trip on generated tables
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
-std_cell = st.one_of(st.none(), st.floats(min_value=0, allow_infinity=False, allow_nan=False))
+std_cell = st.one_of(st.none(), st.floats(min_value=1e-300, allow_infinity=False, allow_nan=False))
 note = st.text(alphabet=st.characters(blacklist_categories=("Cs",), blacklist_characters="\x00"),
                max_size=8)
 

@@ -1,4 +1,4 @@
-"""The candidate screen of a diagnosis (jetcore.screen) on problems whose answer is known in closed
+"""The candidate screen of a diagnosis (jetcore.diagnose.screen) on problems whose answer is known in closed
 form: a linear base model with an effect that is linear, mimicked, or mimicked to first order."""
 
 import numpy as np

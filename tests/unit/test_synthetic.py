@@ -36,7 +36,7 @@ def test_noiseless_chart_is_the_models_own_chart(paper):
     m = table(paper, pressures_bar=9, injection_times_ms=TIMES, std=0.0)
     chart = paper.chart(TIMES, 9.0, rtol=FIT_RTOL, atol=FIT_RTOL)
     np.testing.assert_allclose(m.frame["value"], chart, rtol=0, atol=1e-12)
-    assert np.all(m.frame["std"] == 0.0)
+    assert m.frame["std"].isna().all()  # noise-free: no stated scatter
 
 
 def test_noise_is_gaussian_with_the_given_std_and_seeded(paper):

@@ -1,6 +1,6 @@
 """The ``jetcore`` command line: one module per command group (:mod:`.models`: ball, chart, jet;
-:mod:`.data`: compare, fit; :mod:`.diagnose`: diagnose, improve; :mod:`.demo`), the shared
-helpers in :mod:`.common`.
+:mod:`.data`: compare, fit; :mod:`.diagnose`: diagnose, improve; :mod:`.listings`: params,
+effects, datasets; :mod:`.demo`), the shared helpers in :mod:`.common`.
 
 Exit codes: 0 success; 2 a bad argument or input file (a row the model cannot run included: the
 message names the file, line or experiment); 1 an integration failure or an internal error (a
@@ -14,14 +14,15 @@ import sys
 import warnings
 from typing import Optional, Sequence
 
-from jetcore.cli import data, demo, diagnose, models
+from jetcore.cli import data, demo, diagnose, listings, models
 from jetcore.cli.common import EXIT_FAILURE, EXIT_OK, EXIT_USAGE, Parser
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
 #: Every command's registration, in the order of ``jetcore --help``.
 COMMANDS = (demo.add_demo, models.add_ball, models.add_chart, models.add_jet, data.add_compare, data.add_fit,
-            diagnose.add_diagnose, diagnose.add_improve)
+            diagnose.add_diagnose, diagnose.add_improve, listings.add_params, listings.add_effects,
+            listings.add_datasets)
 
 EPILOG = ("exit codes: 0 ok, 2 bad argument or input (file, line or experiment named), 1 integration failure or "
           "internal error, 130 interrupted. Documentation: docs/ in the jetcore repository (README.md).")

@@ -13,7 +13,7 @@ in table order. The model is used as given, effects included
 A std may be one number for every row of a quantity, an array with one value per row of that
 quantity (table order), or a callable taking the noiseless values and returning the std
 (``lambda m: 0.02 * m + 0.03`` for 2 % plus 0.03 mg). The std column holds exactly the std the
-noise was drawn with; a std of 0 gives noiseless rows (chi^2 is then not defined for them).
+noise was drawn with; a std of 0 gives noiseless rows whose std cell is empty (unknown).
 Noise is not clipped: a closed-valve point (0 mg) may come out slightly negative, as a real
 scale's reading can.
 """
@@ -49,7 +49,7 @@ def noisy_table(model, rows: list, std_by_quantity: Mapping[str, StdSpec], seed:
     """The rows of a plan predicted by ``model``, plus noise of ``std_by_quantity``."""
     frame = pd.DataFrame(rows)
     frame["value"] = 0.0
-    frame["std"] = 0.0
+    frame["std"] = np.nan
     plan = Measurements.from_frame(frame, source="<synthetic plan>")
     problem = registry.kind_of(model).problem(model, plan, **dict(problem_options or {}))
     clean = np.full(len(frame), np.nan)
@@ -66,7 +66,7 @@ def noisy_table(model, rows: list, std_by_quantity: Mapping[str, StdSpec], seed:
         std[rows_q] = _std_values(name, spec, clean[rows_q])
     rng = np.random.default_rng(seed)
     frame["value"] = clean + std * rng.standard_normal(len(frame))
-    frame["std"] = std
+    frame["std"] = np.where(std > 0, std, np.nan)  # noise-free rows: no stated scatter
     return Measurements.from_frame(frame, source="<synthetic>")
 
 

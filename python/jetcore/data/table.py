@@ -57,8 +57,21 @@ class Trace(NamedTuple):
 
 
 def load(path: PathLike) -> "Measurements":
-    """Read and validate a measurement CSV; see :meth:`Measurements.read_csv`."""
-    return Measurements.read_csv(path)
+    """Read and validate a measurement CSV; see :meth:`Measurements.read_csv`. The name of a
+    bundled dataset (``"gas_eddy_lag"``, see ``jetcore datasets``) works too."""
+    return Measurements.read_csv(resolve(path))
+
+
+def resolve(path: PathLike) -> str:
+    """``path``, or the bundled dataset of that name when no such file exists."""
+    name = os.fspath(path)
+    if not os.path.exists(name) and os.sep not in name and not name.endswith(".csv"):
+        from importlib import resources
+
+        candidate = resources.files("jetcore.data") / "bundled" / f"{name}.csv"
+        if candidate.is_file():
+            return str(candidate)
+    return name
 
 
 class Measurements:

@@ -208,6 +208,8 @@ def validate(
     if "std" in cells:
         std = cells.numbers("std", problems, allow_empty=True)
         problems.first(std < 0, "std", lambda r: f"std = {cells.cell('std', r)} is negative")
+        problems.first(std == 0, "std", lambda r: f"std = {cells.cell('std', r)} must be > 0 (a measurement has "
+                       "scatter; leave the cell empty when it is unknown)")
     trace_names = [q for q, spec in quantities.items() if spec.kind == "trace"]
     is_trace = np.isin(quantity, trace_names)
     is_scalar = known_quantity & ~is_trace

@@ -3,13 +3,13 @@
 //! ([`crate::expr::Expr`]) and evaluated inside the integrator through each model's user-term
 //! hook ([`GasExtraTerms`], [`JetExtraTerms`]).
 //!
-//! Gas injector (paper 001's dimensionless units, spec/effects.md):
+//! Gas injector (paper 001's dimensionless units, docs/effects.md):
 //! - slots `needle_force` (added to eq. 10, units of k x_max), `coil_voltage` (added to eq. 13,
 //!   units of the supply voltage V), `flow_area_factor` (multiplies A_out, eq. 16);
 //! - variables `t_ms`, `X` (lift / x_max), `dX` (X' = dX/dtheta), `I` (i / (V/R)), `i_A`,
 //!   `P` (p / p_amb now), `F_em` (eq. 10's electromagnetic force now), `on` (1 in the pulse).
 //!
-//! Jet injector (SI, spec/jet-injector.md):
+//! Jet injector (SI, docs/models/jet.md):
 //! - slots `piston_force` [N], `coil_force` [N], `coil_voltage` [V], `flow_area_factor`;
 //! - variables `t_ms`, `i_A`, `y1_mm` (coil displacement), `v1` [m/s], `y2_mm` (tip advance),
 //!   `v2` [m/s], `P_MPa`, `d_mm` (tip compression), `V` (drive voltage).

@@ -1,7 +1,7 @@
 //! Parallel sweeps: every (parameter set, experiment) pair of a grid in one call, across the
 //! rayon pool, one `Result` per item in parameter-major order. Items are independent
 //! deterministic runs, so the parallel result equals the serial one bit for bit, and a failing
-//! item fails alone (no panic crosses the pool: spec/numerics.md).
+//! item fails alone (no panic crosses the pool: docs/numerics.md).
 
 use crate::error::SolveError;
 use rayon::prelude::*;

@@ -2,7 +2,7 @@
 //! that ends the Zeno cascade, and Coulomb friction with exact stick-slip (Karnopp style).
 //!
 //! The body's owner (a model's `System`) computes the forces at the current state and passes them
-//! in; this module owns the discrete mode machine and its event functions (spec/numerics.md:
+//! in; this module owns the discrete mode machine and its event functions (docs/numerics.md:
 //! Modelica's Forward / Stuck / Backward friction state machine, Drake's witness functions):
 //! - free flight with direction `s` (+1 / -1): impact at a stop, or the velocity reaching zero;
 //! - resting on a stop: leaves when its release margin turns positive;
@@ -45,11 +45,11 @@ pub struct ContactConfig {
     pub e_upper: f64,
     /// Friction acts: the velocity-zero and slip events are active.
     pub friction: bool,
-    /// A rebound slower than this ends the cascade: the body rests (spec/gas-injector.md: ~1e-6
+    /// A rebound slower than this ends the cascade: the body rests (docs/models/gas.md: ~1e-6
     /// in X' units; below it round-off near the stop feeds energy into the cascade).
     pub rest_speed: f64,
     /// A rebound whose predicted flight 2 v+ / |a| is shorter than `rest_steps` fixed steps also
-    /// rests (spec/numerics.md: explicit Euler otherwise locks into a numerical bounce).
+    /// rests (docs/numerics.md: explicit Euler otherwise locks into a numerical bounce).
     pub rest_steps: f64,
 }
 

@@ -2,7 +2,7 @@
 //! root finder (Illinois, a regula falsi that halves the stagnant end: superlinear, never leaves
 //! its bracket).
 //!
-//! The root is returned on the *pre-crossing* side of the bracket (spec/numerics.md, fix 1): the
+//! The root is returned on the *pre-crossing* side of the bracket (docs/numerics.md, fix 1): the
 //! event function still has its old sign there, so the reset acts on a state that has not yet
 //! passed through the stop or the threshold.
 

@@ -37,7 +37,7 @@ impl Direction {
 }
 
 /// What the driver tells a reset about the integration, so that rest rules can adapt to the
-/// method (spec/numerics.md: explicit Euler needs a rest rule tied to its step).
+/// method (docs/numerics.md: explicit Euler needs a rest rule tied to its step).
 #[derive(Clone, Copy, Debug)]
 pub struct EventCtx {
     /// The fixed step of a fixed-step method; `None` for adaptive DOPRI5.

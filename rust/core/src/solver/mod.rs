@@ -47,7 +47,7 @@ impl Default for Options {
     }
 }
 
-/// Work counters of one integration (spec/numerics.md: nfcn, nstep, naccpt, nrejct).
+/// Work counters of one integration (docs/numerics.md: nfcn, nstep, naccpt, nrejct).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Stats {
     pub n_rhs: usize,
@@ -369,7 +369,7 @@ fn probe_step(scale: f64) -> f64 {
     1e-9 * scale
 }
 
-/// Arm every event function of the current mode at (t, y) (spec/numerics.md, re-triggering).
+/// Arm every event function of the current mode at (t, y) (docs/numerics.md, re-triggering).
 ///
 /// A function off zero is armed with its value as reference. A function at zero (exactly, or for
 /// the function that just fired: within `fired_band`, since its root was taken on the

@@ -1,4 +1,4 @@
-//! Effects: physical mechanisms that paper 001's base model leaves out (spec/effects.md, gas table).
+//! Effects: physical mechanisms that paper 001's base model leaves out (docs/effects.md, gas table).
 //!
 //! Each effect is an optional term of [`super::model::GasInjector`], OFF at its null value (the base
 //! model is every effect at null, bit for bit), and enters the equations smoothly enough that the
@@ -19,7 +19,7 @@
 
 use crate::error::{check_range, SolveError};
 
-/// Regulator time constant of `rail_pressure_drop` [ms] (fixed; spec/effects.md asks for a fixed,
+/// Regulator time constant of `rail_pressure_drop` [ms] (fixed; docs/effects.md asks for a fixed,
 /// documented value). 5 ms: a pneumatic pressure regulator recovers within a few engine cycles'
 /// worth of injections, slower than one injection (1-6 ms) so that the sag within a pulse shows.
 pub const RAIL_REGULATOR_TAU_MS: f64 = 5.0;
@@ -31,29 +31,29 @@ pub struct GasEffects {
     /// seat/nozzle area (the paper assumes A_out = X A_FO up to full lift, eq. 16).
     /// A_out = A_FO min(1, X / (1 - s)); s in [0, 0.9], null 0; dimensionless.
     /// Differentiable at s = 0 from the right: d A_out / ds = A_FO X.
-    /// Source: spec/effects.md; curtain area pi d x vs. seat area (standard poppet-valve flow).
+    /// Source: docs/effects.md; curtain area pi d x vs. seat area (standard poppet-valve flow).
     pub lift_saturation: f64,
     /// `eddy_current_lag`: eddy currents in the core delay the magnetic force behind the
     /// current (the paper's force is static, eq. 6). tau dF/dt = F_static(I) - F, F the force on
     /// the needle; one extra state (y4). tau in ms, [0, 10], null 0 (F = F_static).
-    /// Source: spec/effects.md; first-order eddy-current models of solenoid actuators.
+    /// Source: docs/effects.md; first-order eddy-current models of solenoid actuators.
     pub tau_eddy_ms: f64,
     /// `supply_droop`: the driver has a source resistance, so the coil sees V - R_s i.
     /// In eq. 13: I' = (1 - (R_s/R) I - I - (l1 + l2 I) X') / Theta. ohm, [0, 1000], null 0.
-    /// Source: spec/effects.md (the paper's Fig. 2 drives the coil from a supply through an IGBT).
+    /// Source: docs/effects.md (the paper's Fig. 2 drives the coil from a supply through an IGBT).
     pub source_resistance_ohm: f64,
     /// `current_decay`: after the pulse the current decays through the flyback path instead of
     /// dropping to zero at once (paper section 1: "instantaneous drop"). tau_off di/dt = -i
     /// (back-EMF neglected in the flyback path); ms, [0, 10], null 0 (i = 0 at once).
-    /// Source: spec/effects.md.
+    /// Source: docs/effects.md.
     pub tau_off_ms: f64,
     /// `gap_dependent_force`: the magnetic force grows as the air gap closes (the paper assumes
     /// dL/dx = dc1/dx = dc2/dx = 0, section 2.2). F_em -> F_em (1 + g X); [0, 10], null 0.
-    /// Source: spec/effects.md; reluctance force ~ 1/gap^2 linearised about the seat.
+    /// Source: docs/effects.md; reluctance force ~ 1/gap^2 linearised about the seat.
     pub gap_force_gain: f64,
     /// `asymmetric_restitution`: the seat and the lift stop have different restitution (the
     /// paper uses one xi, eq. 12). xi_seat = xi + d, xi_stop = xi; d in (-xi, 1 - xi), null 0.
-    /// Source: spec/effects.md.
+    /// Source: docs/effects.md.
     pub xi_seat_delta: f64,
     /// `rail_pressure_drop`: the upstream pressure sags while gas flows out of a finite rail
     /// volume and recovers through the regulator (paper: gas flow transients neglected).
@@ -61,7 +61,7 @@ pub struct GasEffects {
     /// kappa in bar per mg of injected gas, [0, 10], null 0. The sagging p drives the flow
     /// (eq. 15), the gas force (eq. 10) and the release law (eq. 17). One extra state (y5 = p/p_set).
     /// A rail of volume V_r holding an ideal gas gives kappa = R' T / V_r (air, 293 K, 20 cm^3:
-    /// 0.042 bar/mg). Source: spec/effects.md.
+    /// 0.042 bar/mg). Source: docs/effects.md.
     pub rail_compliance: f64,
 }
 
@@ -79,7 +79,7 @@ pub struct EffectInfo {
     pub term: &'static str,
 }
 
-/// The seven effects of spec/effects.md. `asymmetric_restitution`'s bounds depend on xi: the
+/// The seven effects of docs/effects.md. `asymmetric_restitution`'s bounds depend on xi: the
 /// catalogue gives those of the paper's xi = 0.55; [`GasEffects::validate`] uses the actual xi.
 pub const GAS_EFFECTS: [EffectInfo; 7] = [
     EffectInfo {

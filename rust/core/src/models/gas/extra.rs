@@ -1,5 +1,5 @@
 //! The one place where user-defined terms enter the gas injector's right-hand side
-//! (spec/effects.md, "What a user-defined effect is"): an extra needle force, an extra coil
+//! (docs/effects.md, "What a user-defined effect is"): an extra needle force, an extra coil
 //! voltage and a flow-area factor. Absent terms are 0, 0 and 1.
 
 use crate::hybrid::system::State;

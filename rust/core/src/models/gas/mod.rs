@@ -1,7 +1,7 @@
-//! Gas injector (paper 001, spec/gas-injector.md).
+//! Gas injector (paper 001, docs/models/gas.md).
 //!
 //! - [`params`]: physical (SI) and dimensionless parameter sets, conversions, validation;
-//! - [`effects`]: the optional mechanisms of spec/effects.md (all off by default);
+//! - [`effects`]: the optional mechanisms of docs/effects.md (all off by default);
 //! - [`extra`]: the slot for user-defined terms (needle force, coil voltage, flow-area factor);
 //! - [`model`]: the dimensionless hybrid system (eqs. 10, 12, 13, 16, closed-seat hold);
 //! - [`si`]: the same base model in SI, to check the nondimensionalisation;

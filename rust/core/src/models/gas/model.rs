@@ -8,7 +8,7 @@
 //! - F = the lagged electromagnetic force (`eddy_current_lag`; constant 0 when the effect is off);
 //! - Pi = p / p_set, the rail pressure ratio (`rail_pressure_drop`; constant 1 when off).
 //!
-//! Equations (spec/gas-injector.md, "Equations"):
+//! Equations (docs/models/gas.md, "Equations"):
 //! - free flight, eq. 10: X'' = (g1 + g2 I)^2 - g3 P + g5 - X - 2 zeta X' - g4 s;
 //! - current with the supply on, eq. 13: I' = (1 - I - (l1 + l2 I) X') / Theta;
 //! - branches "-" (I < I_g) and "+" (I >= I_g) of Fig. 7; the switch is an event both ways;
@@ -28,11 +28,11 @@ use crate::error::SolveError;
 use crate::hybrid::system::{Direction, EventCtx, EventOutcome, State, System};
 use std::sync::Arc;
 
-/// A rebound slower than this (X' units) ends a cascade of impacts (spec/gas-injector.md: ~1e-6;
+/// A rebound slower than this (X' units) ends a cascade of impacts (docs/models/gas.md: ~1e-6;
 /// below it round-off near the stop feeds energy into the cascade).
 pub const REST_SPEED: f64 = 1e-6;
 /// Fixed-step rest rule: a rebound whose predicted flight is shorter than this many steps rests
-/// (spec/numerics.md: "rebound slower than ~10 h |a|" is 20 steps of flight 2 v / |a|).
+/// (docs/numerics.md: "rebound slower than ~10 h |a|" is 20 steps of flight 2 v / |a|).
 pub const REST_STEPS: f64 = 20.0;
 
 /// Indices of the state vector.

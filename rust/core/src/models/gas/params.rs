@@ -6,10 +6,10 @@
 //!   them physical again (omega_n, x_max, k, R) and the operating conditions they hold at.
 //!
 //! The groups depend on the operating conditions: V enters gamma2, lambda1 and I_g, p_amb enters
-//! gamma3, gamma5 and P (spec/gas-injector.md, "Scales"). The rail pressure is not part of either
+//! gamma3, gamma5 and P (docs/models/gas.md, "Scales"). The rail pressure is not part of either
 //! set: it is an argument of every run (one chart = one pressure).
 //!
-//! Reading of the paper (spec/gas-injector.md, "Reading the paper's formulas"):
+//! Reading of the paper (docs/models/gas.md, "Reading the paper's formulas"):
 //! - eq. 11 misprint: gamma1 = c1 / sqrt(k x_max), gamma2 = c2 (V/R) / sqrt(k x_max);
 //! - eq. 13 in SI, with I = i R / V and theta = omega_n t:
 //!   L di/dt = V - R i - (V l1 + R l2 i) / (x_max omega_n) * dx/dt, so the back-EMF is
@@ -34,7 +34,7 @@ pub struct Gas {
 }
 
 impl Gas {
-    /// Air (spec/gas-injector.md: nu = 1.4, R' = 287 J/(kg K)).
+    /// Air (docs/models/gas.md: nu = 1.4, R' = 287 J/(kg K)).
     pub const AIR: Gas = Gas { nu: 1.4, r_specific: 287.0 };
 
     /// f(nu) = sqrt(nu (2/(nu+1))^((nu+1)/(nu-1))) of eq. 15 (air: 0.68473).
@@ -215,7 +215,7 @@ pub struct DimensionlessParams {
 }
 
 impl DimensionlessParams {
-    /// The paper set: Tables 3 and 4 exactly as the spec's table, 13 V, air, A_FO = 2.0 mm^2,
+    /// The paper set: Tables 3 and 4 exactly as printed, 13 V, air, A_FO = 2.0 mm^2,
     /// scales from Tables 2 and 5 (omega_n = 2 pi 109 Hz, x_max = 0.300 mm, k = 1.60 N/mm,
     /// R = 5.40 ohm), I_g = 1.00 A / (13 V / 5.40 ohm) = 0.41538.
     pub fn paper() -> Self {

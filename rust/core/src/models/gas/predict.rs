@@ -12,7 +12,7 @@ use crate::error::SolveError;
 use crate::sweep::grid;
 use std::sync::Arc;
 
-/// A traced quantity of a gas experiment (spec/measurements.md units).
+/// A traced quantity of a gas experiment (docs/measurements.md units).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum GasTrace {
     /// Coil current [A].

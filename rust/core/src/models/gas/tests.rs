@@ -415,7 +415,7 @@ fn no_lift_means_no_mass() {
     assert_eq!(injected_mass_mg(&m, 0.0, &RunConfig::default()).unwrap(), 0.0);
 }
 
-/// Paper features at 9 bar (section 1, Figs. 3-5). The model is the spec's reading; these
+/// Paper features at 9 bar (section 1, Figs. 3-5). The model is this project's reading (docs/models/gas.md); these
 /// check the qualitative picture and bound where the features sit, not the paper's numbers.
 #[test]
 fn paper_features_at_9_bar() {
@@ -445,7 +445,7 @@ fn paper_features_at_9_bar() {
 
 #[test]
 fn opening_limit_of_the_release_law() {
-    // The paper says the needle did not open above 11 bar at 13 V; eq. 17 (the spec's reading)
+    // The paper says the needle did not open above 11 bar at 13 V; eq. 17 (this project's reading, docs/models/gas.md)
     // opens it up to ~24.5 bar. Report, do not force.
     let cfg = RunConfig::default();
     for bar in [11.0, 12.0, 24.0] {

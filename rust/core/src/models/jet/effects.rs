@@ -1,4 +1,4 @@
-//! The effects of spec/effects.md (jet table): physical mechanisms the paper's base model leaves
+//! The effects of docs/effects.md (jet table): physical mechanisms the paper's base model leaves
 //! out, each an optional term that is OFF at its null value (the default) and smooth in its
 //! parameter there, so that a score test can see it. Plus the hook for user-defined terms.
 //!
@@ -85,7 +85,7 @@ pub fn semi_inductance_power_energy(p: &JetParams, x: &JetVars) -> (f64, f64) {
 }
 
 /// `bl_variation`: Bl(y1) = Bl0 + b_2 (d1 - 10 mm)^2 with d1 the coil displacement from its start
-/// in mm and b_2 = `bl_curvature` in N/A/mm^2 (spec/effects.md). Null b_2 = 0: Bl = Bl0.
+/// in mm and b_2 = `bl_curvature` in N/A/mm^2 (docs/effects.md). Null b_2 = 0: Bl = Bl0.
 /// The quadratic describes the measured stroke, d1 in [0, 20] mm (centred on 10 mm); outside it
 /// Bl is held at its end value, so that a coil driven far out of the gap does not see a force
 /// constant growing without bound (positive feedback). The same Bl(y1) sets the force Bl I and
@@ -147,7 +147,7 @@ impl Default for ExtraTerms {
     }
 }
 
-/// The hook for user-defined effects (spec/effects.md, "What a user-defined effect is"): one call
+/// The hook for user-defined effects (docs/effects.md, "What a user-defined effect is"): one call
 /// per right-hand-side evaluation with the time (s), the state in SI and the drive voltage (V).
 /// The energy audit counts the extra forces' and voltage's work as input.
 pub trait JetExtraTerms {

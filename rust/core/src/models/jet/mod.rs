@@ -1,9 +1,9 @@
-//! Needle-free jet injector (paper 000, spec/jet-injector.md): a Lorentz-force motor drives a
+//! Needle-free jet injector (paper 000, docs/models/jet.md): a Lorentz-force motor drives a
 //! compliant piston into a fluid-filled ampoule; the jet leaves through a 96 um orifice.
 //!
-//! - [`params`]: the default parameter set (paper + spec table) and its validation;
+//! - [`params`]: the default parameter set (paper + the chosen values of docs/models/jet.md) and its validation;
 //! - [`drive`]: the drive voltage (step or sampled waveform), breakpoints as time events;
-//! - [`effects`]: the optional effects of spec/effects.md and the user-term hook;
+//! - [`effects`]: the optional effects of docs/effects.md and the user-term hook;
 //! - [`friction`]: eqs. 3-5, regularised or exact stick-slip;
 //! - [`orifice`]: the jet speed law (eq. 8, laminar below a tiny transition pressure);
 //! - [`state`]: the state vector's layout and units;

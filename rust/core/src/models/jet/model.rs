@@ -1,4 +1,4 @@
-//! The needle-free jet injector as a hybrid system (paper 000, spec/jet-injector.md).
+//! The needle-free jet injector as a hybrid system (paper 000, docs/models/jet.md).
 //!
 //! ```text
 //! L I'      = V(t) - R I - Bl(y1) y1'  [- u_semi]                   coil circuit (sec. II)

@@ -1,9 +1,9 @@
 //! Parameters of the needle-free jet injector (paper 000) and their validation.
 //!
-//! The default set is spec/jet-injector.md: the paper's values (Table I, section II) plus the
-//! spec's choices for the values lost with Table II (R, L, m_c, m_p, K_p, A_p, L_f, rho) and for
+//! The default set is docs/models/jet.md: the paper's values (Table I, section II) plus the
+//! project's choices for the values lost with Table II (R, L, m_c, m_p, K_p, A_p, L_f, rho) and for
 //! the garbled ones (C_BF = 1.1, v_e = 0.01 m/s). The effect parameters
-//! (spec/effects.md, jet table) default to their null values, so the default model is the
+//! (docs/effects.md, jet table) default to their null values, so the default model is the
 //! paper's base model. Names carry their units (`_ohm`, `_N_s_m` = N s/m, `_kg_m3` = kg/m^3, ...).
 //!
 //! One table ([`PARAM_SPECS`]) holds every parameter's name, paper symbol, unit, default,
@@ -26,7 +26,7 @@ macro_rules! jet_params {
         }
 
         impl Default for JetParams {
-            /// The default set of spec/jet-injector.md, every effect at its null value.
+            /// The default set of docs/models/jet.md, every effect at its null value.
             fn default() -> Self {
                 JetParams { $( $field: $default, )* }
             }
@@ -71,29 +71,29 @@ macro_rules! jet_params {
 jet_params! {
     // --- coil circuit (paper section II; R and L lost with Table II, spec table) ---
     coil_resistance_ohm: "R", "ohm", 8.4, "(" 0.0, INF; None,
-        "Coil resistance R. Spec table: set by the steady-state force balance at 180 m/s.";
+        "Coil resistance R. Chosen (docs/models/jet.md): set by the steady-state force balance at 180 m/s.";
     coil_inductance_H: "L", "H", 8.4e-3, "(" 0.0, INF; None,
-        "Coil inductance L. Spec table: tau = L/R = 1 ms, the paper's measured time constant.";
+        "Coil inductance L. Chosen (docs/models/jet.md): tau = L/R = 1 ms, the paper's measured time constant.";
     force_constant_N_A: "Bl", "N/A", 8.98, "(" 0.0, INF; None,
         "Force constant Bl0 (paper: 8.98 +- 1.51 N/A); constant unless bl_variation is on.";
     // --- mechanics, eqs. (1)-(2) ---
     coil_mass_kg: "m_c", "kg", 0.06, "(" 0.0, INF; None,
-        "Moving coil mass m_c (spec table: coil with former; sets the overshoot with K_p).";
+        "Moving coil mass m_c (chosen, docs/models/jet.md: coil with former; sets the overshoot with K_p).";
     piston_mass_kg: "m_p", "kg", 0.002, "(" 0.0, INF; None,
-        "Piston mass m_p (spec table; results barely depend on it).";
+        "Piston mass m_p (chosen, docs/models/jet.md; results barely depend on it).";
     coil_damping_N_s_m: "D_C", "N s/m", 15.0, "[" 0.0, INF; None,
         "Coil damping D_C (paper Table I).";
     piston_damping_N_s_m: "D_P", "N s/m", 0.01, "[" 0.0, INF; None,
         "Piston damping D_P (paper Table I).";
     tip_stiffness_N_m: "K_p", "N/m", 1.0e5, "(" 0.0, INF; None,
-        "Piston (rubber tip) stiffness K_p (spec table).";
+        "Piston (rubber tip) stiffness K_p (chosen, docs/models/jet.md).";
     // --- friction, eqs. (3)-(5) ---
     preload_force_N: "F_P", "N", 4.0, "[" 0.0, INF; None,
         "Seal preload force F_P in F_C = F_P + C_CFF P (paper eq. 4, Table I).";
     coulomb_pressure_coeff_m2: "C_CFF", "m^2", 9.0e-6, "[" 0.0, INF; None,
         "Coulomb forward friction coefficient C_CFF, pressure-dependent seal friction (eq. 4).";
     breakaway_ratio: "C_BF", "-", 1.1, "[" 1.0, INF; None,
-        "Breakaway / Coulomb force ratio C_BF (eq. 3). Lost in the paper; spec default 1.1 \
+        "Breakaway / Coulomb force ratio C_BF (eq. 3). Lost in the paper; default 1.1 chosen (docs/models/jet.md) \
          (above ~1.17 steady sliding turns into a stick-slip limit cycle).";
     stribeck_coeff_s_m: "C_TA", "s/m", 5.0, "[" 0.0, INF; None,
         "Stribeck transition coefficient C_TA (eq. 3, Table I).";
@@ -108,16 +108,16 @@ jet_params! {
     orifice_radius_m: "r_o", "m", 96e-6, "(" 0.0, INF; None,
         "Orifice radius (paper: 96 um, A_o = pi r_o^2 = 2.895e-8 m^2); A_o must stay below A_p.";
     piston_area_m2: "A_p", "m^2", 9.62e-6, "(" 0.0, INF; None,
-        "Piston area A_p (spec table: 3.5 mm bore).";
+        "Piston area A_p (chosen, docs/models/jet.md: 3.5 mm bore).";
     fluid_length_m: "L_f", "m", 0.035, "(" 0.0, INF; None,
-        "Fluid column length L_f at y2 = 0, eq. 7's denominator (spec table: ~0.34 mL).";
+        "Fluid column length L_f at y2 = 0, eq. 7's denominator (chosen, docs/models/jet.md: ~0.34 mL).";
     density_kg_m3: "rho", "kg/m^3", 1000.0, "(" 0.0, INF; None,
         "Fluid density rho (water), eqs. 7-8.";
     laminar_jet_speed_m_s: "v_t", "m/s", 0.0625, "[" 0.0, 10.0; None,
         "Jet speed below which the orifice flow turns laminar (orifice.rs: eq. 8 regularised \
          below p_t = rho v_t^2 / 2). Default Re_cr nu / (2 r_o) with Re_cr = 12, nu = 1e-6 m^2/s; \
          0 = eq. 8 exactly.";
-    // --- effects (spec/effects.md, jet table); null value = off ---
+    // --- effects (docs/effects.md, jet table); null value = off ---
     semi_inductance_K: "K_s", "ohm s^0.5", 0.0, "[" 0.0, 1.0; Some("semi_inductance"),
         "Semi-inductance: extra coil impedance K (j omega)^0.5, realised as a fitted two-section \
          RL ladder (see effects.rs). Null 0.";
@@ -204,7 +204,7 @@ impl JetParams {
         self.coil_inductance_H / self.coil_resistance_ohm
     }
 
-    /// The effects that are on (parameter off its null value), by spec/effects.md name.
+    /// The effects that are on (parameter off its null value), by docs/effects.md name.
     pub fn active_effects(&self) -> Vec<&'static str> {
         let mut out: Vec<&'static str> = Vec::new();
         for spec in PARAM_SPECS {

@@ -12,7 +12,7 @@ use crate::error::SolveError;
 use crate::solver::{Method, Options};
 use crate::sweep::grid;
 
-/// A measured quantity of a jet experiment (spec/measurements.md units).
+/// A measured quantity of a jet experiment (docs/measurements.md units).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum JetQuantity {
     /// Coil displacement from its start [mm].
@@ -71,7 +71,7 @@ pub fn predict_experiment(
         .map(|&(q, t)| {
             let k = times.partition_point(|&x| x < t);
             let v = match q {
-                // Both positions are displacements from the start (spec/jet-injector.md).
+                // Both positions are displacements from the start (docs/models/jet.md).
                 JetQuantity::CoilPosition => 1e3 * s.coil_pos_m[k],
                 JetQuantity::PistonPosition => 1e3 * s.tip_pos_m[k],
                 JetQuantity::JetSpeed => s.jet_speed_m_s[k],

@@ -107,7 +107,7 @@ impl JetVars {
         JetState::from_fn(|i, _| si[i] / SCALE[i])
     }
 
-    /// Tip compression d = y1 + L_p - y2 (spec/jet-injector.md). The spring starts relaxed,
+    /// Tip compression d = y1 + L_p - y2 (docs/models/jet.md). The spring starts relaxed,
     /// y1(0) = y2(0) - L_p, so d = (coil displacement) - (tip advance) and L_p cancels.
     #[inline]
     pub fn tip_compression_m(&self) -> f64 {

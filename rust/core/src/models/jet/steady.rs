@@ -1,4 +1,4 @@
-//! The steady sliding state under a constant voltage, in closed form (spec/jet-injector.md).
+//! The steady sliding state under a constant voltage, in closed form (docs/models/jet.md).
 //!
 //! Coil and tip slide at one speed v with constant current, compression and pressure. Then
 //! eq. 7 with P' = 0 gives v = B_af / (B_af + P) (A / A_p) v_jet (A the flow area), eq. 8 gives
@@ -190,7 +190,7 @@ mod tests {
     #[test]
     fn paper_steady_jet_speed() {
         let s = steady_state(&JetParams::default(), 304.0).unwrap();
-        // spec/jet-injector.md: ~180 m/s steady at 304 V.
+        // docs/models/jet.md: ~180 m/s steady at 304 V.
         assert!((s.jet_speed_m_s - 180.0).abs() < 3.0, "{s:?}");
         assert!(s.slide_speed_m_s > 0.4 && s.slide_speed_m_s < 0.7, "{s:?}");
     }

@@ -28,7 +28,7 @@ fn grid(a_ms: f64, b_ms: f64, n: usize) -> Vec<f64> {
     (0..n).map(|i| a_ms + (b_ms - a_ms) * i as f64 / (n - 1) as f64).collect()
 }
 
-/// spec/jet-injector.md's independent check: 304 V / 25 ms -> 180.0 m/s steady (mean over the
+/// docs/models/jet.md's independent check: 304 V / 25 ms -> 180.0 m/s steady (mean over the
 /// last third of the pulse), ~206 m/s peak at ~4 ms, ~36 A peak current, ~13 mm stroke.
 #[test]
 fn paper_step_response_is_reproduced() {

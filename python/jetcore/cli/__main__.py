@@ -1,0 +1,7 @@
+"""``python -m jetcore.cli`` runs the ``jetcore`` command."""
+
+import sys
+
+from jetcore.cli import main
+
+sys.exit(main())
