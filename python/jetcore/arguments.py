@@ -15,7 +15,13 @@ from typing import Any, Iterable, Optional, Sequence
 
 import numpy as np
 
-__all__ = ["short", "real", "integer", "choice", "flag", "array_1d", "times_ms", "in_range", "names"]
+from jetcore import _core
+
+#: The integrators every model accepts, with the limits of their numbers (from the core).
+INTEGRATORS = _core.integrators()
+
+__all__ = ["short", "real", "integer", "choice", "flag", "array_1d", "times_ms", "in_range", "names",
+           "integrator_options", "INTEGRATORS"]
 
 
 def short(value: Any, width: int = 40) -> str:
@@ -150,3 +156,13 @@ def names(name: str, value: Any, known: Sequence[str]) -> list:
         if item not in known:
             raise ValueError(f"{name}: unknown name {item!r}; known: {', '.join(known)}")
     return items
+
+
+def integrator_options(integrator: Any, rtol: Any, atol: Any, dt_ms: Any) -> dict:
+    """The integrator options as the core takes them, each checked against the limits that hold
+    for every model (:data:`INTEGRATORS`; ``atol`` None: the model's default)."""
+    lim = INTEGRATORS
+    return dict(integrator=choice("integrator", integrator, lim["names"], lim["aliases"]),
+                rtol=real("rtol", rtol, *lim["rtol"]),
+                atol=None if atol is None else real("atol", atol, *lim["atol"]),
+                dt_ms=real("dt_ms", dt_ms, *lim["dt_ms"], unit="ms"))

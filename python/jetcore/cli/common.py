@@ -17,15 +17,15 @@ import sys
 import time
 from typing import Callable, Optional
 
-from jetcore import _core
+from jetcore.arguments import INTEGRATORS
 
 __all__ = ["EXIT_OK", "EXIT_FAILURE", "EXIT_USAGE", "EXIT_INTERRUPTED", "Parser", "emit", "say", "wrote",
-           "plot_path", "load_model", "save_model", "fmt", "metrics_line", "region_lines", "FitProgress",
+           "plot_path", "write_plot", "load_model", "save_model", "fmt", "metrics_line", "region_lines", "FitProgress",
            "positive_int", "finite_float", "names_list", "INTEGRATOR_NAMES"]
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 #: The integrators every model accepts (from the core).
-INTEGRATOR_NAMES = tuple(_core.integrators()["names"])
+INTEGRATOR_NAMES = tuple(INTEGRATORS["names"])
 
 
 class Parser(argparse.ArgumentParser):
@@ -62,6 +62,16 @@ def wrote(path: str, quiet: bool = False) -> None:
 def plot_path(path: str, suffix: str = ".png") -> str:
     """``path`` with ``suffix`` added when it has no known figure suffix."""
     return path if os.path.splitext(path)[1].lower() in (".png", ".svg", ".pdf") else path + suffix
+
+
+def write_plot(a, out: dict, draw: Callable[[str], object]) -> None:
+    """``--plot FILE``: draw the figure into FILE (suffix added when missing), record it in the
+    JSON result and announce it (unless ``--quiet``)."""
+    if getattr(a, "plot", None):
+        path = plot_path(a.plot)
+        draw(path)
+        out["plot"] = path
+        wrote(path, getattr(a, "quiet", False))
 
 
 def load_model(path: Optional[str], kind):

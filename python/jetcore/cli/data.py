@@ -15,7 +15,7 @@ import math
 import sys
 
 from jetcore.cli.common import (EXIT_INTERRUPTED, EXIT_OK, FitProgress, emit, fmt, load_model, metrics_line,
-                                plot_path, positive_int, region_lines, save_model, wrote)
+                                positive_int, region_lines, save_model, write_plot)
 
 __all__ = ["add_compare", "add_fit", "add_data_arguments"]
 
@@ -49,10 +49,7 @@ def _cmd_compare(a: argparse.Namespace) -> int:
     comparison = compare(model, data)
     out = comparison.to_dict()
     out["params_source"] = a.params or "paper set"
-    if a.plot:
-        out["plot"] = plot_path(a.plot)
-        comparison.plot(out["plot"])
-        wrote(out["plot"], getattr(a, "quiet", False))
+    write_plot(a, out, comparison.plot)
 
     def text(o: dict) -> str:
         lines = [f"{o['source']}: {o['model']}, {o['metrics']['n']} points; model: {o['params_source']}",
@@ -106,10 +103,7 @@ def _cmd_fit(a: argparse.Namespace) -> int:
     if a.out:
         save_model(report.fitted_model, a.out, a.quiet)
     out = report.to_dict()
-    if a.plot:
-        out["plot"] = plot_path(a.plot)
-        report.plot(out["plot"])
-        wrote(out["plot"], getattr(a, "quiet", False))
+    write_plot(a, out, report.plot)
 
     def text(o: dict) -> str:
         lines = [f"fit of {len(o['params'])} parameters to {o['source']} ({o['n_obs']} points), {o['method']}, "

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from jetcore.cli.common import EXIT_OK, emit, fmt, names_list, plot_path, save_model, wrote
+from jetcore.cli.common import EXIT_OK, emit, fmt, names_list, save_model, write_plot
 from jetcore.cli.data import add_data_arguments, load_data_and_model
 
 __all__ = ["add_diagnose", "add_improve"]
@@ -38,12 +38,13 @@ def _cmd_diagnose(a) -> int:
     d = diagnose(model, data, with_effects=names_list(a.with_effects), candidates=names_list(a.candidates) or None,
                  free=free, custom=custom, top=a.top, progress=say)
     out = d.to_dict()
-    if a.plot:
+
+    def draw(path: str) -> None:
         from jetcore.viz.fits import diagnosis_figure
 
-        out["plot"] = plot_path(a.plot)
-        diagnosis_figure(d, out["plot"])
-        wrote(out["plot"], getattr(a, "quiet", False))
+        diagnosis_figure(d, path)
+
+    write_plot(a, out, draw)
 
     def text(o: dict) -> str:
         b = o["baseline"]
@@ -76,12 +77,13 @@ def _cmd_improve(a) -> int:
     if a.out:
         save_model(imp.model_after, a.out, a.quiet)
     out = imp.to_dict()
-    if a.plot:
+
+    def draw(path: str) -> None:
         from jetcore.viz.fits import improvement_figure
 
-        out["plot"] = plot_path(a.plot)
-        improvement_figure(imp, out["plot"])
-        wrote(out["plot"], getattr(a, "quiet", False))
+        improvement_figure(imp, path)
+
+    write_plot(a, out, draw)
 
     def text(o: dict) -> str:
         b, f = o["before"], o["after"]

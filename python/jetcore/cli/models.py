@@ -9,7 +9,7 @@ import argparse
 import time
 from typing import Any, Dict
 
-from jetcore.cli.common import EXIT_OK, INTEGRATOR_NAMES, emit, finite_float, plot_path, positive_int, wrote
+from jetcore.cli.common import EXIT_OK, INTEGRATOR_NAMES, emit, finite_float, positive_int, write_plot
 
 __all__ = ["add_ball", "add_chart", "add_jet", "run_jet", "JET_ROWS", "chart_text"]
 
@@ -109,14 +109,14 @@ def _cmd_chart(a: argparse.Namespace) -> int:
 
     ts = pulse_grid_ms(a.from_ms, a.to_ms, a.step_ms)
     out = chart_report(None, a.pressure_bar, ts, integrator=a.integrator, rtol=a.rtol, dt_ms=a.dt_ms)
-    if a.plot:
+
+    def draw(path: str) -> None:
         from jetcore.viz.charts import chart_figure
 
-        path = plot_path(a.plot)
         chart_figure([out], path, title=f"Injected-mass chart at {a.pressure_bar:g} bar, {a.integrator} "
                                         "(shaded: negative slope; dotted: linear from)")
-        out["plot"] = path
-        wrote(path)
+
+    write_plot(a, out, draw)
     emit(out, a.json, chart_text)
     return EXIT_OK
 
@@ -192,14 +192,14 @@ def jet_text(o: Dict[str, Any]) -> str:
 
 def _cmd_jet(a: argparse.Namespace) -> int:
     out, shot = run_jet(a.voltage, a.duration_ms, a.friction, a.t_end_ms, a.rtol)
-    if a.plot:
+
+    def draw(path: str) -> None:
         from jetcore.viz.charts import jet_shot_figure
 
-        path = plot_path(a.plot)
         jet_shot_figure(shot, path, duration_ms=a.duration_ms,
                         title=f"Jet injector: {a.voltage:g} V for {a.duration_ms:g} ms, {a.friction} friction")
-        out["plot"] = path
-        wrote(path)
+
+    write_plot(a, out, draw)
     emit(out, a.json, jet_text)
     return EXIT_OK
 

@@ -25,9 +25,8 @@ from jetcore import arguments as arg
 __all__ = ["GasInjector", "GasInjection", "GasSweep", "PAPER_EULER_DT_MS", "FORMS", "INTEGRATORS"]
 
 FORMS = ("dimensionless", "physical")
-_INTEGRATORS = _core.integrators()
 #: The integrators (names and limits from the core, the same for every model).
-INTEGRATORS = tuple(_INTEGRATORS["names"])
+INTEGRATORS = tuple(arg.INTEGRATORS["names"])
 #: The paper's integrator: Euler at a fixed 1/3200 ms.
 PAPER_EULER_DT_MS = 1.0 / 3200.0
 #: Longest pulse or sample time [ms] a run accepts (the core's limit).
@@ -44,20 +43,6 @@ _FITTED_MINUS = ("g2_minus", "theta_minus", "l2_minus")
 _PHYSICAL_SCALES = ("stiffness_n_per_m", "x_max_m", "resistance_ohm", "ambient_pressure_pa", "temperature_k",
                     "gas_nu", "gas_r_j_per_kg_k", "supply_voltage_v")
 _PLUS_KEYS = ("g1_plus", "g2_plus", "l1_plus", "l2_plus", "theta_plus")
-
-
-def check_integrator(integrator: Any) -> str:
-    """An integrator name of :data:`INTEGRATORS` (aliases of the core accepted)."""
-    return arg.choice("integrator", integrator, INTEGRATORS, _INTEGRATORS["aliases"])
-
-
-def numerics(integrator: Any, rtol: Any, atol: Any, dt_ms: Any) -> Dict[str, Any]:
-    """The integrator options as the core takes them, each checked against the limits that hold
-    for every model (:func:`jetcore._core.integrators`)."""
-    lim = _INTEGRATORS
-    return dict(integrator=check_integrator(integrator), rtol=arg.real("rtol", rtol, *lim["rtol"]),
-                atol=None if atol is None else arg.real("atol", atol, *lim["atol"]),
-                dt_ms=arg.real("dt_ms", dt_ms, *lim["dt_ms"], unit="ms"))
 
 
 def _pressure(value: Any) -> float:
@@ -333,7 +318,7 @@ class GasInjector:
     def _run_kw(self, integrator, rtol, atol, dt_ms, closing_horizon_ms) -> Dict[str, Any]:
         return dict(params=self._params, effects=self._effects, form=self._form,
                     closing_horizon_ms=arg.real("closing_horizon_ms", closing_horizon_ms, 1e-3, 1e6, unit="ms"),
-                    **numerics(integrator, rtol, atol, dt_ms))
+                    **arg.integrator_options(integrator, rtol, atol, dt_ms))
 
     def simulate(self, injection_time_ms: float, pressure_bar: float = 9.0, *, integrator: str = "dopri5",
                  rtol: float = 1e-8, atol: Optional[float] = None, dt_ms: float = PAPER_EULER_DT_MS,
@@ -395,7 +380,7 @@ class GasInjector:
                 elist.append(s._effects)
                 pressures.append(float(p))
         kw = dict(closing_horizon_ms=arg.real("closing_horizon_ms", closing_horizon_ms, 1e-3, 1e6, unit="ms"),
-                  **numerics(integrator, rtol, atol, dt_ms))
+                  **arg.integrator_options(integrator, rtol, atol, dt_ms))
         masses, errors = _core.gas_sweep(ts, np.asarray(pressures, dtype=np.float64), plist, elist,
                                          form="dimensionless", **kw)
         return GasSweep(injection_time_ms=ts, pressures_bar=ps, masses_mg=masses, errors=list(errors), items=items)

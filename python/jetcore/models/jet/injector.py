@@ -27,8 +27,7 @@ __all__ = ["JetInjector", "JetResult", "JetSweep", "param_specs", "sweep", "FRIC
 
 FRICTION_MODELS = ("regularized", "stick-slip")
 _FRICTION_ALIASES = {"regularised": "regularized", "stick_slip": "stick-slip", "stickslip": "stick-slip"}
-_INTEGRATORS = _core.integrators()
-INTEGRATORS = tuple(_INTEGRATORS["names"])
+INTEGRATORS = tuple(arg.INTEGRATORS["names"])
 #: Longest run, sample time or pulse [ms] (a shot lasts tens of ms).
 MAX_TIME_MS = 1e4
 
@@ -87,15 +86,6 @@ for _name, _effect in _EFFECT_PARAMS.items():
 def friction_model(value: Any) -> str:
     return arg.choice("friction", value.replace("_", "-") if isinstance(value, str) else value,
                       FRICTION_MODELS, _FRICTION_ALIASES)
-
-
-def numerics(integrator: Any, rtol: Any, atol: Any, dt_ms: Any) -> Dict[str, Any]:
-    """The integrator options, each checked against the limits every model shares."""
-    lim = _INTEGRATORS
-    return dict(integrator=arg.choice("integrator", integrator, INTEGRATORS, lim["aliases"]),
-                rtol=arg.real("rtol", rtol, *lim["rtol"]),
-                atol=None if atol is None else arg.real("atol", atol, *lim["atol"]),
-                dt_ms=arg.real("dt_ms", dt_ms, *lim["dt_ms"], unit="ms"))
 
 
 def _summary_from_si(s: Mapping[str, Any]) -> Dict[str, Optional[float]]:
@@ -309,7 +299,7 @@ class JetInjector:
         drive, t_end_default = self._drive_args(voltage, duration_ms, voltage_trace)
         t_end = t_end_default if t_end_ms is None else arg.real("t_end_ms", t_end_ms, 0.0, MAX_TIME_MS,
                                                                lo_open=True, unit="ms")
-        num = numerics(integrator, rtol, atol, dt_ms)
+        num = arg.integrator_options(integrator, rtol, atol, dt_ms)
         samples_ms = None
         if sample_times_ms is not None:
             samples_ms = arg.times_ms("sample_times_ms", sample_times_ms, 0.0, t_end, allow_scalar=True)
@@ -387,7 +377,7 @@ def sweep(
     items = _core.jet_sweep_step(
         [m._all for m in models], v, duration_s=duration * 1e-3, t_end_s=t_end * 1e-3,
         friction=friction_model(friction), parallel=arg.flag("parallel", parallel),
-        **numerics(integrator, rtol, atol, dt_ms),
+        **arg.integrator_options(integrator, rtol, atol, dt_ms),
     )
     n_sets, n_v = len(models), len(v)
     values = {k: np.full((n_sets, n_v), math.nan) for k in SUMMARY_KEYS}

@@ -96,20 +96,26 @@ const PHYSICAL: [Doc; 25] = [
     d("a_fo_m2", "A_FO", "m^2", 0.0, 1e-2, "Effective flow area at full lift, eqs. 15-16 (2.0 mm^2 chosen)."),
 ];
 
+impl Doc {
+    fn spec(&self, default: f64) -> ParamSpec {
+        ParamSpec {
+            name: self.name,
+            symbol: self.symbol,
+            unit: self.unit,
+            default,
+            lo: self.lo,
+            lo_open: self.lo_open,
+            hi: self.hi,
+            effect: None,
+            doc: self.doc,
+        }
+    }
+}
+
 fn specs(docs: &[Doc], defaults: &[(&'static str, f64)]) -> Vec<ParamSpec> {
     docs.iter()
         .chain(CONDITIONS.iter())
-        .map(|doc| ParamSpec {
-            name: doc.name,
-            symbol: doc.symbol,
-            unit: doc.unit,
-            default: defaults.iter().find(|(n, _)| *n == doc.name).map_or(f64::NAN, |(_, v)| *v),
-            lo: doc.lo,
-            lo_open: doc.lo_open,
-            hi: doc.hi,
-            effect: None,
-            doc: doc.doc,
-        })
+        .map(|doc| doc.spec(defaults.iter().find(|(n, _)| *n == doc.name).map_or(f64::NAN, |(_, v)| *v)))
         .collect()
 }
 
@@ -128,18 +134,7 @@ pub fn physical_specs() -> Vec<ParamSpec> {
 fn check(docs: &[Doc], pairs: &[(&'static str, f64)]) -> Result<(), SolveError> {
     for (name, v) in pairs {
         if let Some(doc) = docs.iter().chain(CONDITIONS.iter()).find(|d| d.name == *name) {
-            let spec = ParamSpec {
-                name: doc.name,
-                symbol: doc.symbol,
-                unit: doc.unit,
-                default: f64::NAN,
-                lo: doc.lo,
-                lo_open: doc.lo_open,
-                hi: doc.hi,
-                effect: None,
-                doc: doc.doc,
-            };
-            spec.check(*v)?;
+            doc.spec(f64::NAN).check(*v)?;
         }
     }
     Ok(())
