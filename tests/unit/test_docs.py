@@ -1,39 +1,30 @@
 """The documentation says what the code does: every table marked as generated in docs/ is what
-the listing command prints now, and every model parameter and effect is documented."""
+the listing command prints now (``python docs/update_tables.py`` rewrites them), and every model
+has its tables."""
 
-import re
-import shlex
+import importlib.util
 from pathlib import Path
 
 import pytest
 
-from jetcore.cli import listings
 from jetcore.models import registry
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
-BLOCK = re.compile(r"<!-- generated: (.+?) -->\n(.*?)\n<!-- end generated -->", re.S)
+_spec = importlib.util.spec_from_file_location("update_tables", DOCS / "update_tables.py")
+update_tables = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(update_tables)
 
 
 def generated_blocks():
     for page in sorted(DOCS.rglob("*.md")):
-        for command, body in BLOCK.findall(page.read_text(encoding="utf-8")):
-            yield page.relative_to(DOCS), command, body
-
-
-def regenerate(command: str) -> str:
-    words = shlex.split(command)
-    assert words[:1] == ["jetcore"] and "--markdown" in words, command
-    if words[1] == "params":
-        form = words[words.index("--form") + 1] if "--form" in words else "fit"
-        return listings.parameters_markdown(words[2], form)
-    if words[1] == "effects":
-        return listings.effects_markdown(words[2])
-    raise AssertionError(f"unknown generator {command!r}")
+        for _, command, body, _ in update_tables.BLOCK.findall(page.read_text(encoding="utf-8")):
+            yield str(page.relative_to(DOCS)), command, body
 
 
 @pytest.mark.parametrize("page,command,body", list(generated_blocks()), ids=lambda v: str(v)[:40])
 def test_generated_tables_are_current(page, command, body):
-    assert body.strip() == regenerate(command).strip(), f"{page}: run `{command}` and paste its output"
+    assert body.strip() == update_tables.regenerate(command).strip(), (
+        f"{page}: out of date; run python docs/update_tables.py")
 
 
 def test_every_model_has_its_generated_tables():

@@ -8,6 +8,8 @@ from typing import Callable, Optional, Sequence
 
 from jetcore._json import json_safe
 from jetcore.diagnose import selection as sel
+from jetcore.diagnose.candidates import candidates
+from jetcore.diagnose.noise import estimate_noise, with_std
 from jetcore.diagnose.regions import region_dicts, residual_analysis
 from jetcore.diagnose.screen import screen
 from jetcore.diagnose.statistics import ALPHA
@@ -46,21 +48,23 @@ def add_effect(model, data, effect: str, *, with_effects: Sequence[str] = (), fr
                alpha: float = ALPHA, progress: Optional[Callable[[str], None]] = None,
                problem_kw: Optional[dict] = None) -> Improvement:
     """Fit the model without and with ``effect`` (both with ``with_effects``) and compare them
-    region by region."""
+    region by region. ``effect`` is an effect's name, or ``release:PARAM`` to free one of the
+    model's fixed parameters (what a diagnosis reports as a parameter change)."""
     kind = check_data(model, data)
     say = progress or (lambda s: None)
     free = list(kind.default_free() if free is None else free)
     custom = list(custom)
     with_list = [kind.effect(n, custom) for n in with_effects]
-    new = kind.effect(effect, custom)
     base_free = free + [p.free() for e in with_list for p in e.params]
-    problem = sel.start_effects_in_model(kind.problem(model, data, custom=custom, **(problem_kw or {})), free, with_list)
+    (new,) = candidates(kind, model, with_effects=with_effects, custom=custom, names=[effect],
+                        free_names=[p.name for p in base_free])
+    problem = kind.problem(model, data, custom=custom, **(problem_kw or {}))
+    problem = sel.start_effects_in_model(with_std(problem, estimate_noise(problem)), free, with_list)
     say(f"fitting without {effect}")
     before = sel.fit_for_diagnosis(problem, base_free)
     say(f"fitting with {effect}")
     fitted = problem.with_values(dict(zip(before.names, before.values)))
-    after, prob_with = sel.fit_with_effect(fitted, base_free, new, screen(fitted, sel.anchors(fitted, before, base_free), new),
-                                        alpha)
+    after, prob_with = sel.refit_candidate(fitted, base_free, new, screen(fitted, sel.anchors(fitted, before, base_free), new))
     before = sel.restart_base(problem, before, base_free, [after])  # the error must fall by the effect alone
     res_b = residual_analysis(problem, before.predicted, len(base_free), alpha)
     res_a = residual_analysis(prob_with, after.predicted, len(base_free) + len(new.params), alpha)

@@ -1,6 +1,7 @@
-"""The diagnosis, as one pipeline that reads in one direction: fit the base model, analyse where
-it fails, screen every candidate, refit the promising ones, restart the base where an effect fit
-found a better basin, test, rank, and give the verdict (:func:`diagnose`)."""
+"""The diagnosis, as one pipeline that reads in one direction (docs/diagnosis.md): the noise, the
+base fit, where it fails, a screen of every candidate (effects and released fixed parameters),
+a refit of every candidate, the base restarted from the best candidate's point, the tests, the
+verdict, and for an ambiguous verdict the measurement that would tell the rivals apart."""
 
 from __future__ import annotations
 
@@ -11,8 +12,11 @@ import numpy as np
 
 from jetcore._json import json_safe
 from jetcore.diagnose import selection as sel
+from jetcore.diagnose.candidates import candidates as list_candidates
+from jetcore.diagnose.discriminate import discriminating_experiment
+from jetcore.diagnose.noise import estimate_noise, with_std
 from jetcore.diagnose.regions import region_dicts, residual_analysis
-from jetcore.diagnose.screen import ScoreResult, score_test, screen
+from jetcore.diagnose.screen import ScoreResult, score_test, screen_all
 from jetcore.diagnose.statistics import ALPHA, holm
 from jetcore.fit.compare import check_data
 from jetcore.fit.engine import FitResult
@@ -23,29 +27,36 @@ __all__ = ["Diagnosis", "diagnose"]
 
 @dataclass
 class Diagnosis:
+    """A diagnosis: ``baseline`` (the base fit's statistics, regions, parameters), ``ranking``
+    (every candidate with its screen, score test and refit, best first), ``verdict`` (see
+    docs/diagnosis.md), and the objects behind them (``base_fit``, ``refits``, ``problem``)."""
+
     baseline: dict
     ranking: list = field(default_factory=list)
     verdict: dict = field(default_factory=dict)
     base_fit: Optional[FitResult] = None
     refits: dict = field(default_factory=dict)
     regions: list = field(default_factory=list)
+    problem: object = None
+    base_free: list = field(default_factory=list)
+    residuals: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         """The JSON contract of ``jetcore diagnose --json``: baseline, ranking, verdict."""
         return json_safe({"baseline": self.baseline, "ranking": self.ranking, "verdict": self.verdict})
 
 
-
-
 def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optional[Sequence[str]] = None,
-             free: Optional[Sequence[Parameter]] = None, custom: Sequence = (), top: int = 3,
+             free: Optional[Sequence[Parameter]] = None, custom: Sequence = (), releases: bool = True,
              alpha: float = ALPHA, progress: Optional[Callable[[str], None]] = None,
-             problem_kw: Optional[dict] = None) -> Diagnosis:
-    """Fit the model (with ``with_effects`` already in it), find where it fails, rank every
-    candidate effect by a score test, refit the ``top`` candidates, and give a verdict.
+             problem_kw: Optional[dict] = None, top: Optional[int] = None) -> Diagnosis:
+    """Fit the model (with ``with_effects`` already in it), find where it fails, test every
+    candidate explanation (each catalogued or ``custom`` effect, and with ``releases`` each of the
+    model's suspect fixed parameters freed alone), and give a verdict.
 
-    ``free``: the base free set (default: the model's documented default set); ``custom``: the
-    user's :class:`jetcore.models.effects.CustomEffect` candidates.
+    ``free``: the base free set (default: the model's documented set); ``candidates``: restrict
+    the candidates by name (effects, or ``release:PARAM``). ``top`` is accepted for older callers
+    and ignored: every candidate is refitted.
     """
     kind = check_data(model, data)
     say = progress or (lambda s: None)
@@ -53,81 +64,84 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
     free = list(kind.default_free() if free is None else free)
     with_list = [kind.effect(n, custom) for n in with_effects]
     base_free = free + [p.free() for e in with_list for p in e.params if p.name not in {f.name for f in free}]
-    cands = [e for e in (kind.effects() + custom) if e.name not in {w.name for w in with_list}]
-    if candidates is not None:
-        cands = [kind.effect(n, custom) for n in candidates]
-        cands = [e for e in cands if e.name not in {w.name for w in with_list}]
-    problem = sel.start_effects_in_model(kind.problem(model, data, custom=custom, **(problem_kw or {})), free, with_list)
+    cands = list_candidates(kind, model, with_effects=with_effects, custom=custom, names=candidates,
+                            free_names=[p.name for p in base_free], releases=releases)
+    problem = kind.problem(model, data, custom=custom, **(problem_kw or {}))
+    noise = estimate_noise(problem)
+    problem = sel.start_effects_in_model(with_std(problem, noise), free, with_list)
+    units = {p.name: p.unit for c in cands for p in c.params} | {p.name: p.unit for p in base_free}
 
+    say(f"{noise.describe()}")
     say(f"fitting the base model ({len(base_free)} free parameters) to {len(problem.observed)} observations")
     base = sel.fit_for_diagnosis(problem, base_free)
-    res = residual_analysis(problem, base.predicted, len(base_free), alpha)
-    say(f"base fit: chi2/dof = {sel.fmt(res['chi2_per_dof'])}, p = {sel.fmt(res['p_value'])}, "
-        f"{'consistent with noise' if res['adequate'] else 'misfit beyond the noise'}")
     base_problem = problem.with_values(dict(zip(base.names, base.values)))
     anchors = sel.anchors(base_problem, base, base_free)
 
-    say(f"ranking {len(cands)} candidate effects by a score test and a screen of their sizes")
-    scores = [score_test(base_problem, anchors[0], e) if anchors else ScoreResult.nothing(e.name) for e in cands]
-    screens = [screen(base_problem, anchors, e) for e in cands]
-    adj = holm([s.p_value for s in scores]) if scores else []
-    # The screen's drop of chi^2 orders the refits (the score test only sees an effect's first-order
-    # part, which a base re-fit may mimic); the score test breaks ties.
-    chi2_base = anchors[0].chi2 if anchors else float("inf")
-    drop = [max(chi2_base - sc.approx_chi2, 0.0) if np.isfinite(sc.approx_chi2) else 0.0 for sc in screens]
-    order = sorted(range(len(cands)), key=lambda i: (-drop[i], scores[i].p_value, -scores[i].statistic))
+    say(f"screening {len(cands)} candidates ({sum(c.is_release for c in cands)} released parameters) "
+        "at their trial sizes")
+    screens = screen_all(base_problem, anchors, cands)
+    scores = [score_test(base_problem, anchors[0], c) if anchors else ScoreResult.nothing(c.name) for c in cands]
+    chi2_anchor = anchors[0].chi2 if anchors else float("inf")
+    drop = {c.name: max(chi2_anchor - screens[c.name].approx_chi2, 0.0) if np.isfinite(screens[c.name].approx_chi2)
+            else 0.0 for c in cands}
+    order = sorted(cands, key=lambda c: screens[c.name].approx_chi2)
 
-    effect_fits = {}
-    for i in order[:top]:
-        e = cands[i]
-        say(f"refitting with {e.name}")
-        beat = min((2.0 * f.cost for _, f, _ in effect_fits.values()), default=float("inf"))
-        effect_fits[e.name] = (e, *sel.fit_with_effect(base_problem, base_free, e, screens[i], alpha, beat))
-    # Only the best effect fit can be named, so only its point is worth a base restart (a better
-    # base found elsewhere would only lower the other candidates' evidence).
-    best_fit = min((f for _, f, _ in effect_fits.values()), key=lambda f: f.cost, default=None)
+    fits = {}
+    for k, c in enumerate(order, 1):
+        say(f"refitting with {c.name} ({k}/{len(order)})")
+        beat = min((2.0 * f.cost for f, _ in fits.values()), default=float("inf"))
+        fits[c.name] = sel.refit_candidate(base_problem, base_free, c, screens[c.name], beat)
+    best_fit = min((f for f, _ in fits.values()), key=lambda f: f.cost, default=None)
     better = sel.restart_base(problem, base, base_free, [best_fit] if best_fit is not None else [])
     if better is not base:
-        say(f"the base model refitted from an effect fit's point: chi2 {sel.fmt(base.chi2)} -> {sel.fmt(better.chi2)} "
-            f"(the first base fit was a local minimum)")
+        say(f"the base model refitted from the best candidate's point: cost {base.cost:.4g} -> {better.cost:.4g}")
         base = better
-        res = residual_analysis(problem, base.predicted, len(base_free), alpha)
         base_problem = problem.with_values(dict(zip(base.names, base.values)))
-    refits = {name: sel.refit_test(base_problem, base, base_free, e, r, prob, res, alpha)
-              for name, (e, r, prob) in effect_fits.items()}
-    lr_adj = holm([r.lr_p_value for r in refits.values()] + [1.0] * (len(cands) - len(refits))) if refits else []
-    for (name, r), pa in zip(list(refits.items()), lr_adj):
-        r.lr_p_value_adjusted = pa
-
-    # Final ranking: the refitted candidates by their likelihood-ratio evidence (the nonlinear
-    # refit outranks its linear forecast), then the others by score.
-    refit_rank = sorted([i for i in order if cands[i].name in refits],
-                        key=lambda i: (refits[cands[i].name].lr_p_value_adjusted, -refits[cands[i].name].lr_statistic))
-    order = refit_rank + [i for i in order if cands[i].name not in refits]
-    ranking = []
-    for i in order:
-        e = cands[i]
-        r = refits.get(e.name)
-        ranking.append({
-            "effect": e.name, "description": e.description, "score": scores[i].statistic,
-            "p_value": adj[i], "p_value_raw": scores[i].p_value, "screen_chi2_drop": drop[i],
-            "refit": None if r is None else {
-                "rms": r.rms, "chi2_per_dof": (r.chi2 / (res["n"] - len(r.fit.names))) if r.chi2 is not None else None,
-                "delta_aic": r.delta_aic, "delta_bic": r.delta_bic, "lr_p_value": r.lr_p_value_adjusted,
-                "params": r.params, "stderr": r.stderr, "adequate": r.adequate,
-                "explained_share": r.explained_share,
-            },
-        })
-    verdict = sel.verdict(res, refits, alpha)
+    res = residual_analysis(problem, base.predicted, len(base_free), alpha)
+    # Unknown noise: the best model's residual variance stands in for it (relative evidence only).
+    if problem.std is None:
+        rss = [float(np.sum((f.predicted - problem.observed) ** 2)) / max(len(problem.observed) - len(f.names), 1)
+               for f in [base] + [f for f, _ in fits.values()]]
+        sigma2 = max(min(rss), 1e-300)
+    else:
+        sigma2 = 1.0
+    base_chi2 = sel.chi2_of(base, problem, sigma2)
+    base_aic = base_chi2 + 2 * len(base_free)
+    refits = {c.name: sel.evaluate(base_problem, base, base_free, c, fits[c.name][0], fits[c.name][1], res, sigma2,
+                                   alpha) for c in order}
+    sel.adjust(list(refits.values()))
+    verdict = sel.verdict(res, base_chi2, base_aic, list(refits.values()), noise, units, alpha)
+    if verdict["ambiguous"]:
+        rivals = {e["name"]: refits[e["name"]] for e in verdict["ambiguous"][:2]}
+        say(f"looking for the measurement that tells {' and '.join(rivals)} apart")
+        exp = discriminating_experiment(kind, problem, {n: r.problem.model_with(r.fit.names, r.fit.values)
+                                                        for n, r in rivals.items() if not r.problem.custom_values})
+        verdict["discriminating_experiment"] = exp
+        if exp is not None:
+            verdict["message"] += (f"; {exp['description']} separates them by {exp['separation_sigma']:.1f} sigma "
+                                   f"({' vs '.join(f'{v:.4g}' for v in exp['predictions'].values())} {exp['unit']})")
     say(verdict["message"])
+
+    adj = holm([s.p_value for s in scores]) if scores else []
+    ranking = []
+    for c in sorted(cands, key=lambda c: refits[c.name].aic):
+        i = cands.index(c)
+        r = refits[c.name]
+        ranking.append({
+            "candidate": c.name, "kind": c.kind, "effect": c.name, "description": c.description,
+            "score": scores[i].statistic, "p_value": adj[i], "p_value_raw": scores[i].p_value,
+            "screen_chi2_drop": drop[c.name],
+            "refit": {"rms": r.residuals["rms"], "chi2_per_dof": r.chi2_per_dof if noise.known else None,
+                      "delta_aic": r.aic - base_aic, "lr_p_value": r.lr_p_value_adjusted,
+                      "params": r.params, "stderr": r.stderr, "units": {k: units.get(k, "") for k in r.params},
+                      "adequate": r.adequate, "explained_share": r.explained_share},
+        })
     baseline = {k: res[k] for k in ("rms", "chi2_per_dof", "p_value", "adequate", "runs_p_value",
                                      "lag1_autocorrelation", "autocorrelation_p_value", "chi2", "dof", "n")}
     baseline["regions"] = region_dicts(res["regions"])
     baseline["params"] = base.params
+    baseline["units"] = {p.name: p.unit for p in base_free}
     baseline["with"] = [e.name for e in with_list]
-    d = Diagnosis(baseline=baseline, ranking=ranking, verdict=verdict, base_fit=base, refits=refits,
-                  regions=res["regions"])
-    d.problem, d.base_free, d.residuals = base_problem, base_free, res
-    return d
-
-
+    baseline["noise"] = noise.to_dict()
+    return Diagnosis(baseline=baseline, ranking=ranking, verdict=verdict, base_fit=base, refits=refits,
+                     regions=res["regions"], problem=base_problem, base_free=base_free, residuals=res)

@@ -84,23 +84,15 @@ def residual_analysis(problem, predicted: np.ndarray, n_params: int, alpha: floa
         regions += find_regions(z[sel], raw[sel], groups[sel], coords[sel], units.get(quantity, ""), "ms",
                                 lambda g: g)
     regions.sort(key=lambda r: -r.max_abs_residual * r.n)
-    if std_known:
-        adequate = p is not None and p >= alpha
-    else:  # no stated noise: judge by structure alone
-        adequate = runs_p >= alpha and rho_p >= alpha
+    # Without a noise figure adequacy cannot be judged (None); the structure tests still report.
+    adequate = (p is not None and p >= alpha) if std_known else None
     return {
         "n": n, "dof": dof, "rms": float(np.sqrt(np.mean(raw ** 2))), "chi2": chi2,
         "chi2_per_dof": (chi2 / dof) if chi2 is not None and dof > 0 else None, "p_value": p,
         "runs_p_value": runs_p, "lag1_autocorrelation": rho, "autocorrelation_p_value": rho_p,
-        "adequate": bool(adequate), "regions": regions, "normalized_residuals": z,
+        "structure": bool(runs_p < alpha or rho_p < alpha),
+        "adequate": adequate, "regions": regions, "normalized_residuals": z,
     }
-
-
-def _region_dicts(regions: Sequence[Region], limit: int = 10) -> list:
-    return [{"group": r.group, "range": r.label, "from": r.start, "to": r.end, "points": r.n,
-             "sign": "high" if r.sign > 0 else "low", "max_abs_residual": r.max_abs_residual, "unit": r.unit,
-             "description": r.describe()} for r in regions[:limit]]
-
 
 
 def region_dicts(regions: Sequence[Region], limit: int = 10) -> list:

@@ -1,17 +1,17 @@
-"""How much a candidate effect could lower the misfit of a fitted model, before refitting it.
+"""Cheap looks at every candidate before refitting it, with the base model linearised at a fitted
+point (one model call: the point and one finite-difference column per base parameter):
 
-Two cheap looks at every candidate, both with the base model linearised at a fitted point (one
-model call: the point and one finite-difference column per base parameter):
-
-- the **score test** (Lagrange multiplier) at the effect's null value: the slope of chi^2 along
-  the effect with the base parameters' directions projected out, so that an effect a base re-fit
+- the **score test** (Lagrange multiplier) at the candidate's null value: the slope of chi^2
+  along it with the base parameters' directions projected out, so that a candidate a base re-fit
   can mimic does not score;
-- the **screen**: the effect set to sizes from half to eight times its typical size, each followed
-  by a linearised (Gauss-Newton) re-fit of the base parameters. It sees effects that a small
-  size hides: the gas chart's bounce zone makes the objective rugged, a base re-fit mimics the
-  first-order part of several effects (gap force ~ force scale, seat restitution ~ xi), and what
-  tells them apart only shows at their full size. Its best points are also the starts of the
-  nonlinear refits (a refit started in the wrong basin stays there).
+- the **screen**: the candidate at each of its trial sizes (an effect from 1/16 to 8 times its
+  typical size, a released parameter 1 % to 20 % off), evaluated by the model itself and followed
+  by a linearised (Gauss-Newton) re-fit of the base parameters; every candidate of a diagnosis in
+  one parallel model call per anchor. It sees what a small size hides (the gas chart's bounce
+  zone makes the objective rugged, and a base re-fit mimics the first-order part of several
+  effects), and its best points are the **starts** of the nonlinear refits: a refit started in
+  the wrong basin stays there. On the gas chart the linearisation is a rough guide only, so the
+  screen ranks nothing: every candidate is refitted.
 """
 
 from __future__ import annotations
@@ -24,10 +24,6 @@ import numpy as np
 from jetcore.diagnose.statistics import scipy_stats
 from jetcore.fit.engine import jacobian_at, weights
 
-#: Effect sizes the screen tries, in multiples of the effect parameter's typical size: steps of
-#: sqrt(2) from 1/2 to 8 (a refit started within ~30 % of the true size lands in its basin on the
-#: gas chart, the most rugged case; a factor 2 missed it).
-SCREEN_MULTIPLES = tuple(2.0 ** (k / 2) for k in range(-2, 7))
 #: A screened point's linearised base re-fit counts only when it moves no base parameter by more
 #: than this many of its scales (beyond it the linearisation says nothing about the model, and the
 #: point counts with its RSS before the re-fit, an upper bound of what a refit can reach).
@@ -106,12 +102,14 @@ class ScoreResult:
 
 
 def score_test(problem, lin: Linearisation, effect, fd_step: float = 0.1) -> ScoreResult:
-    """Score test of ``effect`` (a :class:`jetcore.models.effects.Effect`) at its null value, at the
-    fitted point ``lin``, with the base directions projected out. Sensitivities by one-sided
-    finite differences (``fd_step`` times the typical size) into the allowed side (one call).
+    """Score test of ``effect`` (a candidate or an effect: anything with ``params``) at its null
+    value, at the fitted point ``lin``, with the base directions projected out. Sensitivities by
+    one-sided finite differences (``fd_step`` times the typical size) into the allowed side (one
+    call).
 
-    The null value is usually on a bound, so the test is one-sided (chi-bar-squared:
-    p = P(chi2_1 > z^2) / 2 for a score pointing into the allowed side, 1 otherwise)."""
+    An effect's null value is usually on a bound, so its test is one-sided (chi-bar-squared:
+    p = P(chi2_1 > z^2) / 2 for a score pointing into the allowed side, 1 otherwise); a released
+    parameter may move either way (two-sided: p = P(chi2_1 > z^2))."""
     params = effect.params
     names = lin.names + [p.name for p in params]
     theta0 = np.concatenate([lin.values, [p.null for p in params]])
@@ -132,6 +130,8 @@ def score_test(problem, lin: Linearisation, effect, fd_step: float = 0.1) -> Sco
         if scale <= 1e-12 * max(1.0, float(np.linalg.norm(je))):
             return ScoreResult.nothing(effect.name)
         z = float(g[0] / (scale * np.sqrt(sigma2)))
+        if not params[0].one_sided:
+            return ScoreResult(effect.name, z * z, float(scipy_stats().chi2.sf(z * z, 1)), z)
         # the step was taken into the allowed side, so z > 0 means the fit improves inside bounds
         p = 0.5 * float(scipy_stats().chi2.sf(z * z, 1)) if z > 0 else 1.0
         return ScoreResult(effect.name, z * z if z > 0 else 0.0, p, z)
@@ -167,39 +167,40 @@ class Screen:
         return out
 
 
-def effect_sizes(p) -> list[float]:
-    """The sizes the screen tries for one effect parameter: :data:`SCREEN_MULTIPLES` of its typical
-    size on each side of the null value the bounds allow."""
-    out = []
-    for side in (1.0, -1.0):
-        for m in SCREEN_MULTIPLES:
-            v = p.null + side * m * p.scale
-            if p.lower <= v <= p.upper:
-                out.append(float(v))
-    return out
-
-
-def screen(problem, anchors: Sequence[Linearisation], effect) -> Screen:
-    """Try the effect at :func:`effect_sizes` (one parameter at a time, the others at null) at
-    every anchor, each followed by a linearised base re-fit (one call per anchor)."""
+def screen_all(problem, anchors: Sequence[Linearisation], candidates: Sequence) -> dict:
+    """Every candidate at its trial values (one parameter at a time, the others at null) at every
+    anchor, each followed by a linearised base re-fit: one model call per anchor for all of them.
+    Returns candidate name -> :class:`Screen`."""
     w = weights(problem)
-    nulls = {p.name: p.null for p in effect.params}
-    trials = [(p.name, v) for p in effect.params for v in effect_sizes(p)]
-    starts = []
-    if not trials:
-        return Screen(effect.name, float("inf"), [])
+    extra = list(dict.fromkeys(p.name for c in candidates for p in c.params))
+    nulls = {p.name: p.null for c in candidates for p in c.params}
+    trials = [(c.name, p.name, v) for c in candidates for p in c.params for v in c.trial_values(p)]
+    starts: dict = {c.name: [] for c in candidates}
     for k, lin in enumerate(anchors):
-        names = lin.names + list(nulls)
-        thetas = np.array([np.concatenate([lin.values, [v if n == name else nulls[n] for n in nulls]])
-                           for name, v in trials])
+        if not trials:
+            break
+        names = lin.names + extra
+        base = np.concatenate([lin.values, [nulls[n] for n in extra]])
+        thetas = np.repeat(base[None, :], len(trials), axis=0)
+        for row, (_, name, v) in enumerate(trials):
+            thetas[row, len(lin.names) + extra.index(name)] = v
         pred = np.asarray(problem.predict(names, thetas), dtype=float)
-        for (name, v), row in zip(trials, pred):
+        for (cname, name, v), row in zip(trials, pred):
             r = (row - problem.observed) * w
             if not np.all(np.isfinite(r)):
                 continue
             rss, step = lin.gauss_newton(r)
             if np.max(np.abs(step) / lin.scales, initial=0.0) > SCREEN_TRUST:
                 rss = float(r @ r)
-            starts.append(Start(rss, dict(zip(lin.names, lin.values.tolist())) | nulls | {name: v}, k))
-    starts.sort(key=lambda s: s.approx_chi2)
-    return Screen(effect.name, starts[0].approx_chi2 if starts else float("inf"), starts)
+            own = {p.name: p.null for c in candidates if c.name == cname for p in c.params}
+            starts[cname].append(Start(rss, dict(zip(lin.names, lin.values.tolist())) | own | {name: v}, k))
+    out = {}
+    for c in candidates:
+        found = sorted(starts[c.name], key=lambda s: s.approx_chi2)
+        out[c.name] = Screen(c.name, found[0].approx_chi2 if found else float("inf"), found)
+    return out
+
+
+def screen(problem, anchors: Sequence[Linearisation], candidate) -> Screen:
+    """:func:`screen_all` of one candidate."""
+    return screen_all(problem, anchors, [candidate])[candidate.name]

@@ -1,6 +1,12 @@
-"""Choosing between candidate explanations of a misfit: refits of the base model with a
-candidate free, the base restart that keeps an effect from winning by escaping a local minimum,
-the likelihood-ratio test of each refit, and the verdict."""
+"""Choosing between the candidate explanations of a misfit (docs/diagnosis.md).
+
+Every candidate (effect or released parameter) is refitted with the base set free, from the
+screen's starts; the base model is refitted from the best candidate's point, so that nothing
+wins merely by escaping a local minimum of the base fit; each refit is tested against the base
+by a likelihood ratio (Holm-corrected over all candidates); and the verdict names a candidate
+only when it also beats **every rival decisively**: by at least :data:`DECISIVE_AIC` in Akaike's
+information criterion. Rivals within that margin are reported as ambiguous.
+"""
 
 from __future__ import annotations
 
@@ -9,59 +15,74 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from jetcore.diagnose.candidates import Candidate, effect_candidate
 from jetcore.diagnose.regions import residual_analysis
-from jetcore.diagnose.screen import Linearisation, Screen, Start, linearisation_of_fit, linearise, screen
-from jetcore.diagnose.statistics import chi2_test, information_criteria, scipy_stats
+from jetcore.diagnose.screen import Screen, Start, linearisation_of_fit, linearise, screen
+from jetcore.diagnose.statistics import holm, scipy_stats
 from jetcore.fit.engine import FitResult, fit
 from jetcore.models import registry
 
-__all__ = ["Refit", "FIT_BUDGET", "FIT_TOL", "MIN_EXPLAINED_SHARE", "fit_for_diagnosis", "fit_with_effect",
-           "restart_base", "refit_test", "anchors", "start_effects_in_model", "verdict", "fmt"]
+__all__ = ["Refit", "FIT_BUDGET", "FIT_TOL", "MIN_EXPLAINED_SHARE", "DECISIVE_AIC", "fit_for_diagnosis",
+           "refit_candidate", "restart_base", "evaluate", "adjust", "anchors", "start_effects_in_model", "verdict",
+           "fmt"]
 
-#: Budget of least-squares iterations (function evaluations) of each fit in a diagnosis: a
-#: start that wanders in the bounce zone's rugged landscape is cut off (the other start of a
-#: refit, or the verdict's caution, covers it) instead of costing minutes.
+#: Budget of least-squares evaluations of each pass of a diagnosis fit: a start that wanders in
+#: the gas chart's rugged landscape is cut off (another start, or the verdict's caution, covers it)
+#: instead of costing minutes.
 FIT_BUDGET = 40
 #: Relative cost change at which a diagnosis fit stops: chi^2 to ~1e-4 of itself, far below the
 #: chi^2 differences (several units) that any of its tests turns on.
 FIT_TOL = 1e-4
-#: A named effect must explain at least this share of the excess chi^2 (chi^2 - dof) of the base
-#: fit; below it the misfit is "not explained by the catalogue" even when the improvement is
-#: statistically significant (a catalogue term then only soaks up part of a foreign mechanism).
+#: A named candidate must explain at least this share of the excess chi^2 (chi^2 - dof) of the
+#: base fit; below it the misfit is "not explained by the catalogue" even when the improvement is
+#: significant (a catalogue term then only soaks up part of a foreign mechanism).
 MIN_EXPLAINED_SHARE = 0.5
-
-
-
-@dataclass
-class Refit:
-    effect: str
-    fit: FitResult
-    chi2: Optional[float]
-    rms: float
-    delta_aic: float
-    delta_bic: float
-    lr_statistic: float
-    lr_p_value: float
-    params: dict
-    stderr: dict
-    p_value_fit: Optional[float]
-    adequate: bool
-    explained_share: Optional[float]
-    lr_p_value_adjusted: float = 1.0
-    residuals: dict = field(default_factory=dict)
-
-
-
-def refit_start(p) -> float:
-    """A start for an effect parameter's refit: half its typical size into its acting side (the
-    null value is often a bound, where the fit's first steps would be blocked)."""
-    inward = 1.0 if p.upper > p.null else -1.0
-    return float(np.clip(p.null + inward * 0.5 * p.scale, p.lower, p.upper))
-
+#: The decisive margin: a candidate is named only when every rival's AIC is at least this much
+#: higher (an Akaike weight ratio of e^5 ~ 150 : 1). Chosen on the robustness benchmark of
+#: independent data (benchmarks/diagnosis_robustness.py, docs/diagnosis.md).
+DECISIVE_AIC = 10.0
 
 
 def fmt(v) -> str:
     return "n/a" if v is None else f"{v:.3g}"
+
+
+@dataclass
+class Refit:
+    """A candidate's refit and its evidence against the base fit."""
+
+    candidate: Candidate
+    fit: FitResult
+    problem: object  # the problem the refit started from (its model holds the start values)
+    chi2: float  # chi^2 with the data's noise (stated, estimated, or the plug-in of unknown noise)
+    n_params: int
+    aic: float
+    lr_statistic: float
+    lr_p_value: float
+    explained_share: Optional[float]
+    residuals: dict = field(default_factory=dict)
+    lr_p_value_adjusted: float = 1.0
+
+    @property
+    def name(self) -> str:
+        return self.candidate.name
+
+    @property
+    def params(self) -> dict:
+        return {k: v for k, v in self.fit.params.items() if k in self.candidate.param_names}
+
+    @property
+    def stderr(self) -> dict:
+        return {k: v for k, v in self.fit.stderrs.items() if k in self.candidate.param_names}
+
+    @property
+    def chi2_per_dof(self) -> Optional[float]:
+        dof = len(self.fit.predicted) - self.n_params
+        return self.chi2 / dof if dof > 0 else None
+
+    @property
+    def adequate(self) -> Optional[bool]:
+        return self.residuals.get("adequate")
 
 
 def fit_for_diagnosis(problem, free, fine_only: bool = False) -> FitResult:
@@ -72,20 +93,25 @@ def fit_for_diagnosis(problem, free, fine_only: bool = False) -> FitResult:
     if fine_only:
         steps = steps[-1:]
     # At least two passes: a trust region that shrank on a kink (the jet's stick-slip) ends a pass
-    # by its step tolerance short of the minimum, and a fresh pass goes on (the gas chart already
-    # runs a coarse and a fine pass).
+    # by its step tolerance short of the minimum, and a fresh pass goes on.
     if len(steps) == 1:
         steps = steps * 2
     return fit(problem, free, fd_step=steps, max_calls=FIT_BUDGET, tol=FIT_TOL)
 
 
-def anchors(problem, base: FitResult, base_free) -> list[Linearisation]:
+def anchors(problem, base: FitResult, base_free) -> list:
     """The base model linearised at its fit and, when the fit moved, at its start (the base fit
-    may have bent its parameters to mimic the missing effect; the truth may lie nearer the start)."""
+    may have bent its parameters to mimic the missing physics; the truth may lie nearer the start)."""
     out = [linearisation_of_fit(problem, base_free, base)]
     if any(abs(a - b) > 1e-12 * max(abs(a), 1.0) for a, b in zip(base.initial_values, base.values)):
         out.append(linearise(problem, base_free, base.initial_values))
     return [lin for lin in out if lin is not None]
+
+
+def _start_of(p) -> float:
+    """A start for a parameter at its null: half its typical size into its acting side."""
+    inward = 1.0 if p.upper > p.null else -1.0
+    return float(np.clip(p.null + inward * 0.5 * p.scale, p.lower, p.upper))
 
 
 def start_effects_in_model(problem, free, with_list):
@@ -99,21 +125,21 @@ def start_effects_in_model(problem, free, with_list):
     lin = linearise(problem, own, problem.initial([f.name for f in own]))
     start = {}
     for e in at_null:
-        sc = screen(problem, [lin], e) if lin is not None else None
+        sc = screen(problem, [lin], effect_candidate(e)) if lin is not None else None
         if sc is not None and sc.starts:
             start |= {p.name: sc.starts[0].values[p.name] for p in e.params}
         else:
-            start |= {p.name: refit_start(p) for p in e.params}
+            start |= {p.name: _start_of(p) for p in e.params}
     return problem.with_values(start)
 
 
-def fit_with_effect(problem, base_free, effect, sc: Screen, alpha: float, beat: float = float("inf")):
-    """Fit with the effect free together with the base set, from the screen's best start at each
-    anchor; the lowest cost counts. A later start runs only while no fit has reached the noise and
-    its screened chi^2 promises to beat both this effect's first fit and ``beat`` (the best any
-    other candidate reached). Returns the fit and the problem it started from."""
-    free = list(base_free) + effect.free()
-    starts = sc.best_starts(2) or [Start(float("inf"), {p.name: refit_start(p) for p in effect.params}, 0)]
+def refit_candidate(problem, base_free, candidate: Candidate, sc: Screen, beat: float = float("inf")):
+    """Fit with the candidate free together with the base set, from the screen's best start at
+    each anchor; the lowest cost counts. A second start runs only when its screened chi^2 could
+    still beat both this candidate's first fit and ``beat`` (the best any candidate reached).
+    Returns (fit, the problem it started from)."""
+    free = list(base_free) + candidate.free()
+    starts = sc.best_starts(2) or [Start(float("inf"), {p.name: _start_of(p) for p in candidate.params}, 0)]
     best = None
     for st in starts:
         if best is not None and st.approx_chi2 >= min(beat, 2.0 * best[0].cost):
@@ -122,90 +148,125 @@ def fit_with_effect(problem, base_free, effect, sc: Screen, alpha: float, beat: 
         r = fit_for_diagnosis(prob, free)
         if best is None or r.cost < best[0].cost:
             best = (r, prob)
-        p = chi2_test(r.chi2, len(r.predicted) - len(free))
-        if p is not None and p >= alpha:
-            break
     return best
 
 
-def restart_base(problem, base: FitResult, base_free, effect_fits: Sequence[FitResult]) -> FitResult:
-    """The base model refitted from the base values of each of ``effect_fits`` that beat it; the
-    lowest cost counts. An effect fit may win by escaping a local minimum of the base fit (the gas
-    chart's bounce zone makes the objective multi-modal) rather than by its effect; the tests then
-    compare both models at the best point found for each."""
+def restart_base(problem, base: FitResult, base_free, fits: Sequence[FitResult]) -> FitResult:
+    """The base model refitted from the base values of each of ``fits`` that beat it; the lowest
+    cost counts. A candidate fit may win by escaping a local minimum of the base fit (the gas
+    chart's bounce zone makes the objective multi-modal) rather than by its own parameter; the
+    tests then compare both models at the best point found for each."""
     best = base
     names = {p.name for p in base_free}
-    for r in effect_fits:
+    for r in fits:
         if r.cost >= base.cost:
             continue
         start = {n: v for n, v in zip(r.names, r.values) if n in names}
-        # The question is only whether the base model does as well in the effect fit's basin.
         b = fit_for_diagnosis(problem.with_values(start), base_free, fine_only=True)
         if b.cost < best.cost:
             best = b
     return best
 
 
-def refit_test(problem, base: FitResult, base_free, effect, r: FitResult, prob, base_res: dict, alpha: float) -> Refit:
-    """Test the fit ``r`` with the effect free (:func:`fit_with_effect`, started from ``prob``)
-    against the base fit."""
-    free = list(base_free) + effect.free()
+def chi2_of(fit_result: FitResult, problem, sigma2: float) -> float:
+    """chi^2 of a fit: with the stated (or estimated) std, else the RSS over the plug-in variance
+    ``sigma2`` of unknown noise."""
+    if problem.std is not None:
+        return float(fit_result.chi2)
+    return float(np.sum((fit_result.predicted - problem.observed) ** 2) / sigma2)
+
+
+def evaluate(problem, base: FitResult, base_free, c: Candidate, r: FitResult, prob, base_res: dict,
+             sigma2: float, alpha: float) -> Refit:
+    """The evidence of candidate ``c``'s refit ``r`` (started from ``prob``) against the base fit:
+    a likelihood-ratio test (chi-bar-squared where the null value is a bound), AIC, the share of
+    the base fit's excess chi^2 it explains, and its residual analysis."""
     n = base_res["n"]
-    std_known = problem.std is not None
-    chi2_b = base.chi2 if std_known else float(np.sum((base.predicted - problem.observed) ** 2))
-    chi2_e = r.chi2 if std_known else float(np.sum((r.predicted - problem.observed) ** 2))
-    k_b, k_e = len(base_free), len(free)
-    aic_b, bic_b = information_criteria(chi2_b, n, k_b, std_known)
-    aic_e, bic_e = information_criteria(chi2_e, n, k_e, std_known)
-    if std_known:
-        lr = max(chi2_b - chi2_e, 0.0)
-    else:
-        lr = max(n * np.log(max(chi2_b, 1e-300) / max(chi2_e, 1e-300)), 0.0)
-    n_eff = len(effect.params)
-    one_sided = all(p.one_sided for p in effect.params)
-    p_lr = float(scipy_stats().chi2.sf(lr, n_eff))
-    if one_sided and n_eff == 1:
+    k_b, k_c = len(base_free), len(base_free) + len(c.params)
+    chi2_b, chi2_c = chi2_of(base, problem, sigma2), chi2_of(r, problem, sigma2)
+    lr = max(chi2_b - chi2_c, 0.0)
+    p_lr = float(scipy_stats().chi2.sf(lr, len(c.params)))
+    if len(c.params) == 1 and c.params[0].one_sided:
         p_lr *= 0.5  # chi-bar-squared: the null value is on the boundary
-    res = residual_analysis(prob, r.predicted, k_e, alpha)
     excess = chi2_b - (n - k_b)
-    share = float(np.clip((chi2_b - chi2_e) / excess, 0.0, 1.0)) if std_known and excess > 0 else None
-    eff_names = effect.param_names
-    out = Refit(
-        effect=effect.name, fit=r, chi2=chi2_e if std_known else None, rms=res["rms"],
-        delta_aic=float(aic_e - aic_b), delta_bic=float(bic_e - bic_b), lr_statistic=float(lr), lr_p_value=p_lr,
-        params={k: v for k, v in r.params.items() if k in eff_names},
-        stderr={k: v for k, v in r.stderrs.items() if k in eff_names},
-        p_value_fit=res["p_value"], adequate=res["adequate"], explained_share=share,
-    )
-    out.residuals = res
-    return out
+    share = float(np.clip((chi2_b - chi2_c) / excess, 0.0, 1.0)) if problem.std is not None and excess > 0 else None
+    res = residual_analysis(prob, r.predicted, k_c, alpha)
+    return Refit(candidate=c, fit=r, problem=prob, chi2=chi2_c, n_params=k_c, aic=chi2_c + 2 * k_c,
+                 lr_statistic=float(lr), lr_p_value=p_lr, explained_share=share, residuals=res)
 
 
-def verdict(base_res: dict, refits: dict, alpha: float) -> dict:
-    """Name the missing effect only when its refit improves the fit significantly after the
-    multiple-testing correction and explains most of the misfit."""
-    best = min(refits.values(), key=lambda r: (r.lr_p_value_adjusted, -r.lr_statistic)) if refits else None
-    significant = best is not None and best.lr_p_value_adjusted < alpha
+def adjust(refits: Sequence[Refit]) -> None:
+    """Holm-correct the likelihood-ratio p-values over every candidate."""
+    for r, p in zip(refits, holm([r.lr_p_value for r in refits])):
+        r.lr_p_value_adjusted = p
+
+
+def _size_text(r: Refit, units: dict) -> str:
+    parts = []
+    for k, v in r.params.items():
+        se = r.stderr.get(k)
+        unit = units.get(k, "")
+        unit = "" if unit in ("1", "-", "") else f" {unit}"
+        parts.append(f"{k} = {v:.4g}{unit}" + ("" if se is None or not np.isfinite(se) else f" +- {se:.2g}{unit}"))
+    return ", ".join(parts)
+
+
+def rival_entry(r: Refit, units: dict) -> dict:
+    """A candidate as the verdict lists it: name, kind, chi2_per_dof, AIC, fitted sizes with units."""
+    return {"name": r.name, "kind": r.candidate.kind, "chi2_per_dof": r.chi2_per_dof, "aic": r.aic,
+            "params": {k: {"value": v, "unit": units.get(k, ""), "stderr": r.stderr.get(k)} for k, v in r.params.items()},
+            "description": _size_text(r, units)}
+
+
+def verdict(base_res: dict, base_chi2: float, base_aic: float, refits: Sequence[Refit], noise, units: dict,
+            alpha: float) -> dict:
+    """The verdict (docs/diagnosis.md, "The verdict"); the pipeline adds the discriminating
+    experiment of an ambiguous one."""
+    known = noise.known
+    before = fmt(base_res["chi2_per_dof"]) if known else "n/a"
+    out = {"missing_effect": None, "adequate_after": None, "parameter_changes": [], "ambiguous": [],
+           "discriminating_experiment": None, "noise": noise.to_dict(), "decisive_aic": DECISIVE_AIC}
+    best = min(refits, key=lambda r: r.aic) if refits else None
+    significant = best is not None and best.lr_p_value_adjusted < alpha and best.aic < base_aic
     explains = best is not None and (best.explained_share is None or best.explained_share >= MIN_EXPLAINED_SHARE)
-    if significant and explains:
-        fitted = ", ".join(f"{k} = {v:.4g} +- {best.stderr[k]:.2g}" for k, v in best.params.items())
-        if best.adequate:
-            msg = (f"missing effect: {best.effect} ({fitted}); with it the model is consistent with the noise "
-                   f"(chi2/dof {fmt(base_res['chi2_per_dof'])} -> {fmt(best.residuals['chi2_per_dof'])})")
+    if not significant:
+        if not known:
+            out["message"] = ("no candidate improves the fit significantly; the noise is unknown, so whether the "
+                              "model is adequate cannot be judged (give a std column or replicates)")
+        elif base_res["adequate"]:
+            out["adequate_after"] = True
+            out["message"] = ("the model is adequate: its misfit is consistent with the noise and no candidate "
+                              "improves it significantly")
         else:
-            msg = (f"missing effect: {best.effect} ({fitted}) removes only part of the misfit "
-                   f"(chi2/dof {fmt(base_res['chi2_per_dof'])} -> {fmt(best.residuals['chi2_per_dof'])}); "
-                   f"diagnose again with {best.effect} added (--with {best.effect})")
-        return {"missing_effect": best.effect, "adequate_after": bool(best.adequate), "message": msg}
-    if base_res["adequate"] and not significant:
-        return {"missing_effect": None, "adequate_after": True,
-                "message": "the model is adequate: its misfit is consistent with the noise and no candidate effect "
-                           "improves it significantly"}
-    if significant:
-        msg = (f"misfit not explained by the catalogue: the best candidate ({best.effect}) improves the fit "
-               f"significantly but explains only {100 * (best.explained_share or 0):.0f}% of the excess chi2")
-    else:
-        msg = "misfit not explained by the catalogue: no candidate effect improves the fit significantly"
-    return {"missing_effect": None, "adequate_after": bool(base_res["adequate"]), "message": msg}
-
-
+            out["adequate_after"] = False
+            out["message"] = "misfit not explained by the catalogue: no candidate improves the fit significantly"
+        return out
+    if not explains:
+        out["adequate_after"] = False
+        out["message"] = (f"misfit not explained by the catalogue: the best candidate ({best.name}) improves the fit "
+                          f"significantly but explains only {100 * (best.explained_share or 0):.0f}% of the excess chi2")
+        return out
+    rivals = sorted([r for r in refits if r is not best and r.aic - best.aic < DECISIVE_AIC], key=lambda r: r.aic)
+    after = fmt(best.chi2_per_dof) if known else "n/a"
+    out["adequate_after"] = bool(best.adequate) if known else None
+    if rivals:
+        out["ambiguous"] = [rival_entry(r, units) for r in [best] + rivals]
+        names = " or ".join(r.name for r in [best] + rivals[:2]) + (" (or others)" if len(rivals) > 2 else "")
+        out["message"] = (f"ambiguous: {names} fit about equally well (AIC within {DECISIVE_AIC:g}; chi2/dof "
+                          f"{before} -> {after}); these data cannot tell them apart")
+        return out
+    sizes = _size_text(best, units)
+    state = ("with it the model is consistent with the noise" if best.adequate else
+             "it removes only part of the misfit; diagnose again with it in the model") if known else \
+        "the noise is unknown, so adequacy cannot be judged"
+    if best.candidate.is_release:
+        p = best.candidate.params[0]
+        fitted = best.params[p.name]
+        out["parameter_changes"] = [{"name": p.name, "unit": units.get(p.name, p.unit), "default": p.null,
+                                     "fitted": fitted, "stderr": best.stderr.get(p.name)}]
+        out["message"] = (f"no effect is missing: the fixed parameter {sizes} differs from its value "
+                          f"{p.null:.4g} (chi2/dof {before} -> {after}); {state}")
+        return out
+    out["missing_effect"] = best.name
+    out["message"] = f"missing effect: {best.name} ({sizes}); {state} (chi2/dof {before} -> {after})"
+    return out

@@ -103,6 +103,7 @@ class ModelProblem:
         std = self.frame["std"].to_numpy(dtype=float)[self.rows]
         self.observed = self.frame["value"].to_numpy(dtype=float)[self.rows]
         self.std = std if np.all(np.isfinite(std) & (std > 0)) else None
+        self._std_estimate = None  # an estimate that stands in for an unknown std (with_std_estimate)
         self.quantity = self.frame["quantity"].to_numpy()[self.rows]
 
     # -- what a model's subclass provides ------------------------------------------------------
@@ -159,6 +160,15 @@ class ModelProblem:
         p = type(self)(model, self.data, custom=self.custom, integrator=self.integrator, rtol=self.rtol,
                        parallel=self.parallel, **self.options)
         p.custom_values.update(self.custom_values)
+        if self._std_estimate is not None:
+            p.std, p._std_estimate = self._std_estimate, self._std_estimate
+        return p
+
+    def with_std_estimate(self, std: np.ndarray) -> "ModelProblem":
+        """The same problem with ``std`` (one per observation) standing in for an unknown std, in
+        it and in every problem derived from it."""
+        p = self.with_model(self.model)
+        p.std = p._std_estimate = np.asarray(std, dtype=float)
         return p
 
     def with_values(self, values: Mapping[str, float]) -> "ModelProblem":

@@ -176,6 +176,16 @@ class ModelKind(ABC):
         """The model in the form a fit of ``free`` needs (default: as it is)."""
         return model
 
+    @abstractmethod
+    def discrimination_plan(self) -> tuple:
+        """The experiments a diagnosis may propose to tell rivals apart, over the conditions the
+        model supports: (rows, std per quantity) like :meth:`plan`, the std being the bench
+        noise assumed for a quantity the data do not hold."""
+
+    @abstractmethod
+    def describe_measurement(self, conditions: Mapping[str, float], quantity: str, time_ms: Optional[float]) -> str:
+        """One measurement in words ("a 2.1 ms pulse at 11 bar")."""
+
     # -- parameters and effects ---------------------------------------------------------------
     @abstractmethod
     def parameters(self) -> List[ParameterSpec]:

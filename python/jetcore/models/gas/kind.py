@@ -213,6 +213,17 @@ class GasKind(ModelKind):
         return rows, {"injected_mass": _BENCH["std"] if std is None else std, **trace_std}
 
 
+    def discrimination_plan(self) -> tuple:
+        """Charts at 2 to 20 bar (every bar; the flow is choked from 1.9 bar, and eq. 17 opens the
+        needle up to ~24 bar), pulses of 1 to 6 ms every 0.1 ms."""
+        times = tuple(np.round(np.arange(1.0, 6.0 + 1e-9, 0.1), 10))
+        return self.plan(pressures_bar=tuple(float(p) for p in range(2, 21)), injection_times_ms=times)
+
+    def describe_measurement(self, conditions, quantity, time_ms) -> str:
+        what = "the injected mass of" if quantity == "injected_mass" else f"the {quantity} at {time_ms:g} ms of"
+        return f"{what} a {conditions['injection_time_ms']:g} ms pulse at {conditions['pressure_bar']:g} bar"
+
+
 def _distinct_positive(name: str, values) -> np.ndarray:
     arr = np.atleast_1d(np.asarray(values, dtype=float))
     if arr.ndim != 1 or arr.size == 0:

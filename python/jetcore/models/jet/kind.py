@@ -171,4 +171,23 @@ class JetKind(ModelKind):
         return rows, std_by_quantity
 
 
+    def discrimination_plan(self) -> tuple:
+        """Steps of 100 to 400 V (every 50 V) lasting 5 to 25 ms (every 5 ms), every trace the model
+        predicts sampled every 0.5 ms to 10 ms after the pulse. Assumed noise where the data hold
+        no such trace: 0.02 mm for positions, 1 m/s for the jet speed."""
+        rows, quantities = [], [q for q, s in QUANTITIES.items() if not s.is_input]
+        std = {"coil_position": 0.02, "piston_position": 0.02, "jet_speed": 1.0}
+        for v in range(100, 401, 50):
+            for d in range(5, 26, 5):
+                times = tuple(np.round(np.arange(0.5, d + 10.0 + 1e-9, 0.5), 10))
+                plan_rows, _ = self.plan(step_voltage_V=float(v), duration_ms=float(d), times_ms=times,
+                                         quantities=quantities, std=std)
+                rows += [dict(r, experiment=f"v{v}_d{d}") for r in plan_rows]
+        return rows, std
+
+    def describe_measurement(self, conditions, quantity, time_ms) -> str:
+        return (f"the {quantity.replace('_', ' ')} at {time_ms:g} ms of a {conditions['step_voltage_V']:g} V, "
+                f"{conditions['step_duration_ms']:g} ms step")
+
+
 KIND = JetKind()

@@ -47,6 +47,23 @@ impl Default for Options {
     }
 }
 
+/// The cap on adaptive steps of one run inside a prediction of measured data (a fit, a
+/// diagnosis): a shot or a pulse takes hundreds of steps, so a parameter set that needs this many
+/// is far from physical, and failing it at once keeps a fit from stalling for minutes on it.
+pub const PREDICTION_MAX_ADAPTIVE_STEPS: usize = 200_000;
+
+impl Options {
+    /// Default options for one run of a prediction with `method`: adaptive runs capped at
+    /// [`PREDICTION_MAX_ADAPTIVE_STEPS`] steps (fixed steps keep the default: their count is the
+    /// caller's choice of step).
+    pub fn for_prediction(method: Method) -> Options {
+        match method {
+            Method::Dopri5 { .. } => Options { max_steps: PREDICTION_MAX_ADAPTIVE_STEPS, ..Options::default() },
+            _ => Options::default(),
+        }
+    }
+}
+
 /// Work counters of one integration (docs/numerics.md: nfcn, nstep, naccpt, nrejct).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Stats {

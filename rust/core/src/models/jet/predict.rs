@@ -62,7 +62,7 @@ pub fn predict_experiment(
     times.dedup();
     let mut opts = SimOptions::new(exp.t_end_s, 1e-8).summary_only();
     opts.method = method;
-    opts.solver = Options::default();
+    opts.solver = Options::for_prediction(method);
     opts.sample_times_s = times.clone();
     let shot = simulate(&model, &opts)?;
     let s = shot.samples.ok_or_else(|| SolveError::InvalidInput("no samples were recorded".into()))?;
