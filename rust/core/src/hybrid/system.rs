@@ -54,14 +54,22 @@ pub struct EventOutcome {
     pub label: &'static str,
     /// Stop the integration here (e.g. the needle rests closed after the pulse).
     pub stop: bool,
+    /// Neither the state nor the mode changed (a checkpoint that only takes a copy): the
+    /// right-hand side is the same function on both sides, so the solver continues without a
+    /// restart (its last stage and its step-size proposal stay valid).
+    pub unchanged: bool,
 }
 
 impl EventOutcome {
     pub fn go(label: &'static str) -> Self {
-        EventOutcome { label, stop: false }
+        EventOutcome { label, stop: false, unchanged: false }
     }
     pub fn stop(label: &'static str) -> Self {
-        EventOutcome { label, stop: true }
+        EventOutcome { label, stop: true, unchanged: false }
+    }
+    /// An event that changed nothing (see [`EventOutcome::unchanged`]).
+    pub fn unchanged(label: &'static str) -> Self {
+        EventOutcome { label, stop: false, unchanged: true }
     }
 }
 
@@ -104,8 +112,17 @@ pub trait Observer<const N: usize> {
     fn step(&mut self, _t0: f64, _t1: f64, _dense: &dyn Fn(f64) -> State<N>) {}
     /// An event at `t` with the state before and after its reset.
     fn event(&mut self, _t: f64, _label: &'static str, _before: &State<N>, _after: &State<N>) {}
+    /// Does this observer look at steps at all? A driver that produces steps only for its
+    /// observer (the gas injector's closed-form closing phase) skips that work when it does not.
+    fn wants_steps(&self) -> bool {
+        true
+    }
 }
 
 /// An observer that records nothing.
 pub struct NoObserver;
-impl<const N: usize> Observer<N> for NoObserver {}
+impl<const N: usize> Observer<N> for NoObserver {
+    fn wants_steps(&self) -> bool {
+        false
+    }
+}

@@ -192,11 +192,7 @@ fn run<const N: usize, S: System<N>, O: Observer<N>, St: Stepper<N>>(
     let mut d = Driver {
         ctx: EventCtx { fixed_step: method.fixed_step(), time_resolution: 0.0 },
         opts: *opts,
-        t0,
-        t_end,
-        n_events: 0,
-        last_event_t: f64::NEG_INFINITY,
-        same_instant: 0,
+        clock: EventClock::new(opts, t0, t_end),
         memory: EventMemory::default(),
     };
     let mut t = t0;
@@ -282,6 +278,16 @@ fn run<const N: usize, S: System<N>, O: Observer<N>, St: Stepper<N>>(
             if out.stop {
                 return Ok(d.finish(t, y, true, stepper));
             }
+            if out.unchanged {
+                // Nothing was reset (a checkpoint): the right-hand side is the same function on
+                // both sides of t, so the last stage (FSAL) is f(t, y) and the step-size proposal
+                // is the controller's own (a step clamped onto a time event keeps the longer
+                // earlier proposal). The event memory holds this step end's values. Restarting
+                // would only cost an evaluation and a HINIT guess (spec/numerics.md: the restart
+                // is needed after a reset, when the stage is stale).
+                debug_assert!(y == before);
+                continue;
+            }
             stepper.restart(sys, t, &y, t_end - t);
             if d.settle(sys, t, &mut y, None, stepper, obs)? {
                 return Ok(d.finish(t, y, true, stepper));
@@ -291,30 +297,52 @@ fn run<const N: usize, S: System<N>, O: Observer<N>, St: Stepper<N>>(
     Ok(d.finish(t, y, false, stepper))
 }
 
-/// The driver's bookkeeping between steps: event memory, counters and the Zeno guard.
-struct Driver {
-    ctx: EventCtx,
-    opts: Options,
+/// The event bookkeeping of one run over [t0, t_end], shared by every driver of a hybrid system
+/// (the integrator loop here, and closed-form drivers such as the gas injector's closing phase,
+/// which must apply the same rules): the time scale of the event tolerances, the event count and
+/// the Zeno guard.
+#[derive(Clone, Copy, Debug)]
+pub struct EventClock {
+    event_tol: f64,
+    max_events_per_instant: usize,
     t0: f64,
     t_end: f64,
     n_events: usize,
     last_event_t: f64,
     same_instant: usize,
-    memory: EventMemory,
 }
 
-impl Driver {
+impl EventClock {
+    pub fn new(opts: &Options, t0: f64, t_end: f64) -> Self {
+        EventClock {
+            event_tol: opts.event_tol,
+            max_events_per_instant: opts.max_events_per_instant,
+            t0,
+            t_end,
+            n_events: 0,
+            last_event_t: f64::NEG_INFINITY,
+            same_instant: 0,
+        }
+    }
+
     /// The time scale against which event tolerances are relative.
-    fn time_scale(&self, t: f64) -> f64 {
+    #[inline]
+    pub fn time_scale(&self, t: f64) -> f64 {
         t.abs().max((self.t_end - self.t0).abs().min(1e300)).max(1e-300)
     }
 
+    /// The time resolution of event location at `t` ([`EventCtx::time_resolution`]).
+    #[inline]
+    pub fn time_resolution(&self, t: f64) -> f64 {
+        self.event_tol * self.time_scale(t)
+    }
+
     /// Count one event and run the Zeno guard: too many events at one instant is an error.
-    fn count_event(&mut self, t: f64) -> Result<(), SolveError> {
+    pub fn count(&mut self, t: f64) -> Result<(), SolveError> {
         self.n_events += 1;
-        if t - self.last_event_t <= 1e3 * self.opts.event_tol * self.time_scale(t) {
+        if t - self.last_event_t <= 1e3 * self.event_tol * self.time_scale(t) {
             self.same_instant += 1;
-            if self.same_instant > self.opts.max_events_per_instant {
+            if self.same_instant > self.max_events_per_instant {
                 return Err(SolveError::Zeno { t, count: self.same_instant });
             }
         } else {
@@ -324,9 +352,33 @@ impl Driver {
         Ok(())
     }
 
+    pub fn n_events(&self) -> usize {
+        self.n_events
+    }
+}
+
+/// The driver's bookkeeping between steps: event memory, counters and the Zeno guard.
+struct Driver {
+    ctx: EventCtx,
+    opts: Options,
+    clock: EventClock,
+    memory: EventMemory,
+}
+
+impl Driver {
+    /// The time scale against which event tolerances are relative.
+    fn time_scale(&self, t: f64) -> f64 {
+        self.clock.time_scale(t)
+    }
+
+    /// Count one event and run the Zeno guard: too many events at one instant is an error.
+    fn count_event(&mut self, t: f64) -> Result<(), SolveError> {
+        self.clock.count(t)
+    }
+
     fn finish<const N: usize, St: Stepper<N>>(&self, t: f64, y: State<N>, stopped: bool, stepper: &St) -> Solution<N> {
         let mut stats = stepper.stats();
-        stats.n_events = self.n_events;
+        stats.n_events = self.clock.n_events();
         Solution { t, y, stopped_by_event: stopped, stats }
     }
 
@@ -353,7 +405,7 @@ impl Driver {
                 if out.stop {
                     return Ok(true);
                 }
-                stepper.restart(sys, t, y, self.t_end - t);
+                stepper.restart(sys, t, y, self.clock.t_end - t);
             }
             let due = arm_events(sys, t, y, stepper.derivative(), fired, self.time_scale(t), &mut self.memory);
             match due {

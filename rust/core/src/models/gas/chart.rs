@@ -295,7 +295,8 @@ impl<'a, const N: usize, S: PulsedInjector<N>> System<N> for Checkpointed<'a, N,
         // The model's own time event (none in the opening phase) is a no-op unless it is due.
         let out = self.inner.apply_time_event(t, y, ctx);
         if out.label == "time" {
-            EventOutcome { label: "checkpoint", stop: out.stop }
+            // Only a copy was taken: the solver continues without a restart.
+            EventOutcome::unchanged("checkpoint")
         } else {
             out
         }
