@@ -6,6 +6,10 @@
 //! its clone. Closing phases run in parallel with rayon; each is an independent deterministic
 //! computation, so the parallel chart equals the serial one bit for bit.
 //!
+//! The closing phase runs in closed form ([`super::closing`]) where the model has one and
+//! [`RunConfig::closing`] asks for it (the default [`Closing::Auto`]: for DOPRI5 and RK4, not for
+//! the paper's Euler); otherwise it is integrated with the run's method.
+//!
 //! Written once for any [`PulsedInjector`], so the dimensionless model and the SI model
 //! ([`super::si`]) share the procedure and must give the same chart.
 
@@ -15,7 +19,7 @@ use super::output::{EventRecord, Injection, Sample, Trajectory};
 use crate::hybrid::record::Recorder;
 use super::params::DimensionlessParams;
 use crate::error::{check_range, SolveError};
-use crate::solver::{integrate, Method, Options};
+use crate::solver::{integrate, Method, Options, Solution};
 use crate::hybrid::system::{EventCtx, EventOutcome, NoObserver, Observer, State, System};
 use rayon::prelude::*;
 
@@ -38,6 +42,20 @@ pub trait PulsedInjector<const N: usize>: System<N> + Clone + Send + Sync {
     fn opened(&self) -> bool;
     /// p / p_amb of the run and the gas's critical ratio (for the `choked` flag).
     fn choked(&self) -> bool;
+    /// The closing phase from the pulse end at `t` (reset applied) until the needle rests on the
+    /// seat or `t_end`, in closed form, if the model has one for its current configuration;
+    /// None: the caller integrates it with `method`.
+    fn close_exact<O: Observer<N>>(
+        &mut self,
+        _t: f64,
+        _y: &State<N>,
+        _t_end: f64,
+        _method: Method,
+        _opts: &Options,
+        _obs: &mut O,
+    ) -> Option<Result<Solution<N>, SolveError>> {
+        None
+    }
 }
 
 impl PulsedInjector<6> for GasInjector {
@@ -66,13 +84,71 @@ impl PulsedInjector<6> for GasInjector {
         let c = &self.params().conditions;
         self.pressure() / c.ambient_pressure >= c.gas.critical_pressure_ratio()
     }
+    fn close_exact<O: Observer<6>>(
+        &mut self,
+        t: f64,
+        y: &State<6>,
+        t_end: f64,
+        method: Method,
+        opts: &Options,
+        obs: &mut O,
+    ) -> Option<Result<Solution<6>, SolveError>> {
+        super::closing::close(self, t, y, t_end, method, opts, obs)
+    }
 }
 
 /// The paper's integrator: explicit Euler at a fixed 1/3200 ms (the step in ms, as in every
 /// [`RunConfig`]).
 pub const PAPER_EULER: Method = Method::Euler { dt: 1.0 / 3200.0 };
 
-/// How to run: integrator, solver options, and how long the closing phase may last.
+/// How the closing phase (after the pulse end) is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Closing {
+    /// [`Closing::Analytic`] for DOPRI5 and RK4, [`Closing::Numerical`] for explicit Euler.
+    ///
+    /// Euler keeps its numerical closing phase: that is the paper's procedure (the paper's chart
+    /// is Euler throughout), and it is the more accurate chart. Euler lags the needle's motion by
+    /// about half a step in both phases, and in the long-pulse (linear) zone the two lags cancel
+    /// in the mass: at 1/3200 ms the all-Euler chart is 4.7e-4 mg off, Euler with the exact
+    /// closing 5.0e-3 mg (both first order; the bounce zone is ~0.1 mg off either way).
+    #[default]
+    Auto,
+    /// In closed form ([`super::closing`]) wherever the model's closing phase is linear with
+    /// constant coefficients (for the gas injector: no `eddy_current_lag`, `current_decay`,
+    /// `rail_pressure_drop` or user-defined terms), whatever the integrator of the opening phase;
+    /// numerically elsewhere. The closed form is exact, and its rest rule is the exact one
+    /// (rebound slower than `REST_SPEED`): a fixed-step method's rest rule does not apply there.
+    Analytic,
+    /// Integrated with the run's method, like the opening phase.
+    Numerical,
+}
+
+impl Closing {
+    pub const NAMES: [&'static str; 3] = ["auto", "analytic", "numerical"];
+
+    pub fn from_name(name: &str) -> Result<Closing, SolveError> {
+        match name.to_ascii_lowercase().as_str() {
+            "auto" => Ok(Closing::Auto),
+            "analytic" => Ok(Closing::Analytic),
+            "numerical" => Ok(Closing::Numerical),
+            other => Err(SolveError::InvalidInput(format!(
+                "closing = {other:?}; allowed: {}",
+                Closing::NAMES.map(|n| format!("'{n}'")).join(", ")
+            ))),
+        }
+    }
+
+    /// Does this choice ask for the closed form with `method`?
+    pub fn analytic_with(self, method: &Method) -> bool {
+        match self {
+            Closing::Auto => !matches!(method, Method::Euler { .. }),
+            Closing::Analytic => true,
+            Closing::Numerical => false,
+        }
+    }
+}
+
+/// How to run: integrator, solver options, the closing phase, and how long it may last.
 #[derive(Clone, Copy, Debug)]
 pub struct RunConfig {
     /// The integrator; fixed steps in ms (converted to model time per model).
@@ -81,15 +157,19 @@ pub struct RunConfig {
     /// The needle must rest closed within this time after the pulse end [ms], else the run is
     /// an error (it would otherwise never end, e.g. xi = 1 without damping and friction).
     pub closing_horizon_ms: f64,
+    /// Closed form or integration after the pulse end (default [`Closing::Auto`]).
+    pub closing: Closing,
 }
 
 impl Default for RunConfig {
-    /// DOPRI5 with rtol = atol = 1e-8 (the state is O(1) by construction), 100 ms horizon.
+    /// DOPRI5 with rtol = atol = 1e-8 (the state is O(1) by construction), 100 ms horizon,
+    /// closed-form closing phase where it applies ([`Closing::Auto`]).
     fn default() -> Self {
         RunConfig {
             method: Method::Dopri5 { rtol: 1e-8, atol: 1e-8 },
             options: Options::default(),
             closing_horizon_ms: 100.0,
+            closing: Closing::Auto,
         }
     }
 }
@@ -105,6 +185,11 @@ impl RunConfig {
             options.event_samples = 0;
         }
         RunConfig { method, options, ..RunConfig::default() }
+    }
+
+    /// Is the closing phase to be computed in closed form (where the model has one)?
+    pub fn analytic_closing(&self) -> bool {
+        self.closing.analytic_with(&self.method)
     }
 
     /// The method in the model's time unit.
@@ -133,8 +218,8 @@ fn horizon_error(horizon_ms: f64) -> SolveError {
     ))
 }
 
-/// Run the closing phase from a system whose pulse ends now at `t`: apply the reset, integrate
-/// until the needle rests closed. Returns the final time and state.
+/// Run the closing phase from a system whose pulse ends now at `t`: apply the reset, then
+/// [`after_pulse`]. Returns the final time and state.
 fn close<const N: usize, S: PulsedInjector<N>, O: Observer<N>>(
     sys: &mut S,
     t: f64,
@@ -149,12 +234,110 @@ fn close<const N: usize, S: PulsedInjector<N>, O: Observer<N>>(
     if out.stop {
         return Ok((t, y, crate::Stats::default()));
     }
+    after_pulse(sys, t, y, cfg, method, obs)
+}
+
+/// The closing phase after the pulse-end reset at `t`: the closed form (where it applies and
+/// `cfg.closing` asks for it) or the integrator, until the needle rests closed, within the
+/// closing horizon.
+fn after_pulse<const N: usize, S: PulsedInjector<N>, O: Observer<N>>(
+    sys: &mut S,
+    t: f64,
+    y: State<N>,
+    cfg: &RunConfig,
+    method: Method,
+    obs: &mut O,
+) -> Result<(f64, State<N>, crate::Stats), SolveError> {
     let t_end = t + cfg.closing_horizon_ms * sys.time_per_ms();
-    let sol = integrate(sys, t, y, t_end, method, &cfg.options, obs)?;
+    let exact = if cfg.analytic_closing() { sys.close_exact(t, &y, t_end, method, &cfg.options, obs) } else { None };
+    let sol = match exact {
+        Some(sol) => sol?,
+        None => integrate(sys, t, y, t_end, method, &cfg.options, obs)?,
+    };
     if !sol.stopped_by_event {
         return Err(horizon_error(cfg.closing_horizon_ms));
     }
     Ok((sol.t, sol.y, sol.stats))
+}
+
+/// A single pulse's run up to its end: the model, whose pulse-end time event applies the reset
+/// and then stops the integration (the closing phase is left to [`after_pulse`]).
+struct UntilPulseEnd<'a, const N: usize, S: PulsedInjector<N>> {
+    inner: &'a mut S,
+    /// The model's own outcome of the pulse-end reset, once applied.
+    reached: Option<EventOutcome>,
+}
+
+impl<'a, const N: usize, S: PulsedInjector<N>> System<N> for UntilPulseEnd<'a, N, S> {
+    #[inline]
+    fn rhs(&self, t: f64, y: &State<N>) -> State<N> {
+        self.inner.rhs(t, y)
+    }
+    #[inline]
+    fn n_events(&self) -> usize {
+        self.inner.n_events()
+    }
+    #[inline]
+    fn event(&self, k: usize, t: f64, y: &State<N>) -> (f64, crate::hybrid::system::Direction) {
+        self.inner.event(k, t, y)
+    }
+    fn apply_event(&mut self, k: usize, t: f64, y: &mut State<N>, ctx: &EventCtx) -> EventOutcome {
+        self.inner.apply_event(k, t, y, ctx)
+    }
+    fn next_time_event(&self, t: f64) -> Option<f64> {
+        self.inner.next_time_event(t)
+    }
+    fn apply_time_event(&mut self, t: f64, y: &mut State<N>, ctx: &EventCtx) -> EventOutcome {
+        let out = self.inner.apply_time_event(t, y, ctx);
+        if out.label == "pulse_end" {
+            self.reached = Some(out);
+            EventOutcome::stop(out.label)
+        } else {
+            out
+        }
+    }
+}
+
+/// One pulse of length `t_pulse` > 0 (model time) from the initial state to the rest on the
+/// seat. Numerical closing: one integration, the pulse end a time event. Otherwise the
+/// same integration stops right after the pulse-end reset (same span, hence the same event
+/// tolerances and steps up to there) and [`after_pulse`] takes over.
+fn run_pulse<const N: usize, S: PulsedInjector<N>, O: Observer<N>>(
+    sys: &mut S,
+    t_pulse: f64,
+    cfg: &RunConfig,
+    method: Method,
+    obs: &mut O,
+) -> Result<(f64, State<N>, crate::Stats), SolveError> {
+    let y0 = sys.initial_state();
+    let horizon = t_pulse + cfg.closing_horizon_ms * sys.time_per_ms();
+    sys.set_pulse_end(t_pulse);
+    if !cfg.analytic_closing() {
+        let sol = integrate(sys, 0.0, y0, horizon, method, &cfg.options, obs)?;
+        if !sol.stopped_by_event {
+            return Err(horizon_error(cfg.closing_horizon_ms));
+        }
+        return Ok((sol.t, sol.y, sol.stats));
+    }
+    let mut opening = UntilPulseEnd { inner: &mut *sys, reached: None };
+    let open = integrate(&mut opening, 0.0, y0, horizon, method, &cfg.options, obs)?;
+    let reached = opening.reached;
+    match reached {
+        Some(out) if !out.stop => {
+            let (t, y, mut stats) = after_pulse(sys, open.t, open.y, cfg, method, obs)?;
+            let o = open.stats;
+            stats.n_rhs += o.n_rhs;
+            stats.n_steps += o.n_steps;
+            stats.n_accepted += o.n_accepted;
+            stats.n_rejected += o.n_rejected;
+            stats.n_events += o.n_events;
+            Ok((t, y, stats))
+        }
+        // Closed for good at the pulse end (it never opened), or stopped before it.
+        Some(_) => Ok((open.t, open.y, open.stats)),
+        None if open.stopped_by_event => Ok((open.t, open.y, open.stats)),
+        None => Err(horizon_error(cfg.closing_horizon_ms)),
+    }
 }
 
 /// One injection of `injection_time_ms` with a recorded trajectory, optional dense samples at
@@ -184,13 +367,7 @@ pub fn simulate<const N: usize, S: PulsedInjector<N>>(
     let y0 = sys.initial_state();
     rec.start(0.0, &y0);
     let (t_end, y_end, stats) = if t_pulse > 0.0 {
-        sys.set_pulse_end(t_pulse);
-        let horizon = t_pulse + cfg.closing_horizon_ms * tpm;
-        let sol = integrate(&mut sys, 0.0, y0, horizon, method, &cfg.options, &mut rec)?;
-        if !sol.stopped_by_event {
-            return Err(horizon_error(cfg.closing_horizon_ms));
-        }
-        (sol.t, sol.y, sol.stats)
+        run_pulse(&mut sys, t_pulse, cfg, method, &mut rec)?
     } else {
         close(&mut sys, 0.0, y0, cfg, method, &mut rec)?
     };
@@ -247,12 +424,8 @@ pub fn injected_mass_mg<const N: usize, S: PulsedInjector<N>>(
         let (_, y, _) = close(&mut sys, 0.0, y0, cfg, method, &mut NoObserver)?;
         return Ok(sys.mass_kg(&y) * 1e6);
     }
-    sys.set_pulse_end(t_pulse);
-    let sol = integrate(&mut sys, 0.0, y0, t_pulse + cfg.closing_horizon_ms * tpm, method, &cfg.options, &mut NoObserver)?;
-    if !sol.stopped_by_event {
-        return Err(horizon_error(cfg.closing_horizon_ms));
-    }
-    Ok(sys.mass_kg(&sol.y) * 1e6)
+    let (_, y, _) = run_pulse(&mut sys, t_pulse, cfg, method, &mut NoObserver)?;
+    Ok(sys.mass_kg(&y) * 1e6)
 }
 
 /// The opening phase with checkpoints: delegates to the model and clones it (mode + state) at

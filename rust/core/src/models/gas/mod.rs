@@ -4,11 +4,13 @@
 //! - [`effects`]: the optional mechanisms of spec/effects.md (all off by default);
 //! - [`extra`]: the slot for user-defined terms (needle force, coil voltage, flow-area factor);
 //! - [`model`]: the dimensionless hybrid system (eqs. 10, 12, 13, 16, closed-seat hold);
+//! - [`closing`]: the closing phase (after the pulse) in closed form, where it is linear;
 //! - [`si`]: the same base model in SI, to check the nondimensionalisation;
 //! - [`output`]: trajectories, event log, the recording observer;
 //! - [`chart`]: one injection, injected mass, the chart (opening once, closing phases in
 //!   parallel) and 2-D sweeps.
 pub mod chart;
+pub mod closing;
 pub mod effects;
 pub mod extra;
 pub mod model;
@@ -19,7 +21,7 @@ pub mod si;
 #[cfg(test)]
 mod tests;
 
-pub use chart::{chart, injected_mass_mg, simulate, sweep, sweep_pressures, PulsedInjector, PAPER_EULER, RunConfig, SweepItem};
+pub use chart::{chart, injected_mass_mg, simulate, sweep, sweep_pressures, Closing, PulsedInjector, PAPER_EULER, RunConfig, SweepItem};
 pub use effects::{GasEffects, GAS_EFFECTS, RAIL_REGULATOR_TAU_MS};
 pub use extra::{GasExtraTerms, GasInputs};
 pub use model::{GasInjector, GasMode, Magnetization};

@@ -83,6 +83,33 @@ enum Slot {
     ForcePeak,
 }
 
+/// The needle law of the closing phase where it is linear with constant coefficients, for the
+/// closed form of [`super::closing`]: in free flight with direction s,
+/// X'' + 2 zeta X' + k X = c0 - g4 s (eq. 10 with I = 0 on the "-" branch).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct ClosingLaw {
+    pub zeta: f64,
+    /// k = 1 - (g1-)^2 g: the spring less the gap-dependent part of the remanent force
+    /// (`gap_dependent_force`: F_em = (g1-)^2 (1 + g X); g = 0 when off).
+    pub k: f64,
+    /// c0 = (g1-)^2 - g3 P + g5: the applied force at X = 0, X' = 0.
+    pub c0: f64,
+    /// Kinetic friction (0 when friction is off).
+    pub g4: f64,
+    /// `lift_saturated_flow`: the lift 1 - s above which the flow area is full (None when off).
+    pub saturation: Option<f64>,
+    /// 1 / (1 - s) (1 when off).
+    pub area_gain: f64,
+}
+
+/// The event slots of a free flight in the closing phase (indices for `apply_event`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) struct FlightSlots {
+    pub seat: Option<usize>,
+    pub lift_stop: Option<usize>,
+    pub velocity_zero: Option<usize>,
+}
+
 /// Coefficients of the right-hand side, computed once per model (no work per step beyond the
 /// arithmetic of the equations).
 #[derive(Clone, Copy, Debug)]
@@ -328,6 +355,52 @@ impl GasInjector {
     /// The full-open mass flow at the set pressure [kg/s].
     pub fn full_open_mass_flow(&self) -> f64 {
         self.params.full_open_mass_flow(self.pressure)
+    }
+
+    /// The closing phase's needle law, when the closed form applies: after the pulse end, with
+    /// the current at zero (no `current_decay`), no lagged force (`eddy_current_lag`), a fixed
+    /// rail pressure (no `rail_pressure_drop`), no user-defined terms, and a stiffness
+    /// k = 1 - (g1-)^2 g of at least [`super::closing::K_MIN`]. `supply_droop` acts only while the
+    /// supply is on; `asymmetric_restitution` is in the impact rule; `lift_saturated_flow` only
+    /// clips the flow integrand: all three keep it linear.
+    pub(super) fn closing_law(&self) -> Option<ClosingLaw> {
+        let c = &self.c;
+        if self.supply_on || self.extra.is_some() || c.rail || c.eddy || c.decay || self.branch != Magnetization::Minus {
+            return None;
+        }
+        let remanent = sq(c.branch[Magnetization::Minus as usize].g1);
+        let k = 1.0 - remanent * c.gap;
+        if !(k >= super::closing::K_MIN) {
+            return None;
+        }
+        Some(ClosingLaw {
+            zeta: self.params.zeta,
+            k,
+            c0: remanent - c.g3p + c.g5,
+            g4: if self.contact.cfg.friction { c.g4 } else { 0.0 },
+            saturation: if c.saturating { Some(1.0 / c.area_gain) } else { None },
+            area_gain: if c.saturating { c.area_gain } else { 1.0 },
+        })
+    }
+
+    /// The discrete motion of the needle (free with a direction, resting on a stop, stuck).
+    pub(super) fn motion(&self) -> Motion {
+        self.contact.motion
+    }
+
+    /// The slots a free flight watches now (a stop just left by a rebound is not watched, see
+    /// `refresh_slots`).
+    pub(super) fn flight_slots(&self) -> FlightSlots {
+        let mut out = FlightSlots::default();
+        for (k, slot) in self.slots[..self.n_slots].iter().enumerate() {
+            match slot {
+                Slot::Seat => out.seat = Some(k),
+                Slot::LiftStop => out.lift_stop = Some(k),
+                Slot::VelocityZero(_) => out.velocity_zero = Some(k),
+                _ => {}
+            }
+        }
+        out
     }
 
     /// Static magnetic force (g1 + g2 I)^2 of the current branch (eq. 10).

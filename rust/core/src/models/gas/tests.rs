@@ -481,6 +481,98 @@ fn euler_at_the_paper_step_against_dopri5() {
     assert!(worst_bounce < 0.3, "bounce zone {worst_bounce} mg");
 }
 
+/// The closed-form closing phase against the numerical path at a tight tolerance, on the paper
+/// set with and without the effects that keep the closing phase linear, and with a remanent force
+/// (g1- > 0, so gap_dependent_force changes the stiffness) and an overdamped needle. The
+/// reference is DOPRI5 at rtol 1e-12 with event times located to 1e-15 of the run (at the
+/// default 1e-12 its own event-location error is ~1e-9 mg). `lift_saturated_flow`'s clip puts a
+/// kink into the flow integrand that DOPRI5 does not locate: there the reference is good to a
+/// few 1e-9 mg only (it converges to the closed form as its tolerance falls).
+#[test]
+fn closed_form_closing_agrees_with_the_numerical_path() {
+    let ts = pulses(1.0, 6.0, 0.25);
+    let remanent = DimensionlessParams { minus: BranchGroups { g1: 0.5, ..DimensionlessParams::paper().minus }, ..DimensionlessParams::paper() };
+    let cases: Vec<(&str, DimensionlessParams, GasEffects, f64)> = vec![
+        ("paper", DimensionlessParams::paper(), GasEffects::none(), 1e-10),
+        ("gap+asym+droop", remanent, GasEffects { gap_force_gain: 0.8, xi_seat_delta: 0.2, source_resistance_ohm: 1.0, ..GasEffects::none() }, 1e-10),
+        ("frictionless", DimensionlessParams { g4: 0.0, ..DimensionlessParams::paper() }, GasEffects::none(), 1e-10),
+        ("overdamped", DimensionlessParams { zeta: 1.5, ..DimensionlessParams::paper() }, GasEffects::none(), 1e-10),
+        ("saturation", DimensionlessParams::paper(), GasEffects { lift_saturation: 0.3, ..GasEffects::none() }, 2e-8),
+    ];
+    for (name, d, e, tol) in cases {
+        let m = GasInjector::new(&d, &e, P9).unwrap();
+        let mut cfg = RunConfig::with_method(Method::Dopri5 { rtol: 1e-12, atol: 1e-12 });
+        cfg.options.event_tol = 1e-15;
+        let exact = chart(&m, &ts, &RunConfig { closing: Closing::Analytic, ..cfg }, true).unwrap();
+        let numerical = chart(&m, &ts, &RunConfig { closing: Closing::Numerical, ..cfg }, true).unwrap();
+        assert!(exact.iter().any(|&x| x > 1.0), "{name}: the needle opens");
+        for k in 0..ts.len() {
+            assert!((exact[k] - numerical[k]).abs() <= tol, "{name} at {} ms: {} vs {}", ts[k], exact[k], numerical[k]);
+        }
+    }
+}
+
+/// The effects that make the closing phase nonlinear (or time-varying) keep it numerical:
+/// "analytic" falls back to the integrator, bit for bit.
+#[test]
+fn nonlinear_closing_phases_stay_numerical() {
+    let ts = [1.5, 2.5, 5.0];
+    for e in [
+        GasEffects { tau_eddy_ms: 0.2, ..GasEffects::none() },
+        GasEffects { tau_off_ms: 0.3, ..GasEffects::none() },
+        GasEffects { rail_compliance: 0.05, ..GasEffects::none() },
+    ] {
+        let m = GasInjector::new(&DimensionlessParams::paper(), &e, P9).unwrap();
+        let a = chart(&m, &ts, &RunConfig { closing: Closing::Analytic, ..RunConfig::default() }, false).unwrap();
+        let b = chart(&m, &ts, &RunConfig { closing: Closing::Numerical, ..RunConfig::default() }, false).unwrap();
+        assert_eq!(a, b, "{e:?}");
+    }
+    // A remanent force that overcomes the spring through the gap gain (k = 1 - g1-^2 g < K_MIN).
+    let d = DimensionlessParams { minus: BranchGroups { g1: 1.0, ..DimensionlessParams::paper().minus }, ..DimensionlessParams::paper() };
+    let m = GasInjector::new(&d, &GasEffects { gap_force_gain: 1.0, ..GasEffects::none() }, P9).unwrap();
+    let a = chart(&m, &ts, &RunConfig { closing: Closing::Analytic, ..RunConfig::default() }, false);
+    let b = chart(&m, &ts, &RunConfig { closing: Closing::Numerical, ..RunConfig::default() }, false);
+    assert_eq!(format!("{a:?}"), format!("{b:?}"));
+}
+
+/// "auto" is the closed form for DOPRI5 and RK4 and the numerical closing for Euler.
+#[test]
+fn auto_closing_is_analytic_except_for_euler() {
+    let m = paper_model(P9);
+    let ts = [1.5, 2.5, 5.0];
+    for (method, analytic) in [(Method::Dopri5 { rtol: 1e-8, atol: 1e-8 }, true), (Method::Rk4 { dt: 1e-3 }, true), (PAPER_EULER, false)] {
+        let auto = chart(&m, &ts, &RunConfig::with_method(method), false).unwrap();
+        let pick = if analytic { Closing::Analytic } else { Closing::Numerical };
+        let other = if analytic { Closing::Numerical } else { Closing::Analytic };
+        assert_eq!(auto, chart(&m, &ts, &RunConfig { closing: pick, ..RunConfig::with_method(method) }, false).unwrap());
+        assert_ne!(auto, chart(&m, &ts, &RunConfig { closing: other, ..RunConfig::with_method(method) }, false).unwrap());
+    }
+    assert!(Closing::from_name("exact").unwrap_err().to_string().contains("'auto', 'analytic', 'numerical'"));
+}
+
+/// A trace through a closed-form closing phase: dense samples from the closed form agree with
+/// the numerical trace, and one pulse's mass is the chart's single-pulse mass.
+#[test]
+fn closed_form_traces_agree_with_the_numerical_ones() {
+    let m = paper_model(P9);
+    let times: Vec<f64> = (0..60).map(|k| 2.0 + 0.05 * k as f64).collect();
+    let mut cfg = RunConfig::with_method(Method::Dopri5 { rtol: 1e-12, atol: 1e-12 });
+    cfg.options.event_tol = 1e-15;
+    let a = simulate(&m, 2.0, &times, &RunConfig { closing: Closing::Analytic, ..cfg }).unwrap();
+    let b = simulate(&m, 2.0, &times, &RunConfig { closing: Closing::Numerical, ..cfg }).unwrap();
+    for k in 0..times.len() {
+        assert!((a.samples.lift[k] - b.samples.lift[k]).abs() < 1e-8, "lift at {} ms", times[k]);
+        assert!((a.samples.mass_mg[k] - b.samples.mass_mg[k]).abs() < 1e-9, "mass at {} ms", times[k]);
+    }
+    let labels = |i: &Injection| i.events.iter().map(|e| e.label).collect::<Vec<_>>();
+    assert_eq!(labels(&a), labels(&b));
+    check_invariants(&a, "closed-form trace");
+    assert_eq!(a.mass_mg, injected_mass_mg(&m, 2.0, &RunConfig { closing: Closing::Analytic, ..cfg }).unwrap());
+    // The closed-form closing reports sub-steps: a smooth trace, not only the events.
+    let closing_points = a.trajectory.t_s.iter().filter(|&&t| t > 2.0e-3).count();
+    assert!(closing_points > 2 * a.events.len(), "{closing_points} points");
+}
+
 // ---------------------------------------------------------------- effects
 
 /// Mass of a 5 ms pulse (linear zone: smooth in the parameters) and of a 2.2 ms one.
@@ -540,8 +632,14 @@ fn user_slot_terms_enter_the_rhs() {
     let c = chart(&half, &[2.0, 5.0], &tight(), false).unwrap();
     // The same motion; only the flow state's share of the error norm changes the steps a little.
     assert!((c[0] - 0.5 * base[0]).abs() < 1e-5 && (c[1] - 0.5 * base[1]).abs() < 1e-5, "{c:?} vs {base:?}");
-    let none = m.with_extra(Arc::new(NoTerms));
-    assert_eq!(chart(&none, &[2.0, 5.0], &tight(), false).unwrap(), base);
+    // An extra with no terms changes nothing: bit for bit on the numerical path. (User terms
+    // keep the closing phase numerical, so against the default closed-form closing it agrees
+    // to the integration error only.)
+    let none = m.clone().with_extra(Arc::new(NoTerms));
+    let numerical = RunConfig { closing: Closing::Numerical, ..tight() };
+    assert_eq!(chart(&none, &[2.0, 5.0], &tight(), false).unwrap(), chart(&m, &[2.0, 5.0], &numerical, false).unwrap());
+    let with_none = chart(&none, &[2.0, 5.0], &tight(), false).unwrap();
+    assert!(with_none.iter().zip(&base).all(|(a, b)| (a - b).abs() < 1e-7), "{with_none:?} vs {base:?}");
 }
 
 #[test]
