@@ -21,7 +21,7 @@ _Custom = Optional[Tuple[List[Tuple[str, str]], List[str], List[List[float]]]]
 def gas_predict(
     param_sets: List[Dict[str, float]], effects: List[Dict[str, float]], groups: List[Dict[str, Any]], *,
     form: str = "dimensionless", integrator: str = "dopri5", rtol: float = 1e-8, atol: Optional[float] = None,
-    dt_ms: float = 1.0 / 3200.0, custom: _Custom = None, parallel: bool = True,
+    dt_ms: float = 1.0 / 3200.0, custom: _Custom = None, parallel: bool = True, closing: str = "auto",
 ) -> Tuple[npt.NDArray[np.float64], List[Optional[str]]]: ...
 def jet_predict(
     param_sets: List[Dict[str, float]], experiments: List[Dict[str, Any]], *, friction: str = "regularized",
@@ -55,6 +55,8 @@ def gas_simulate(
     sample_times_ms: Optional[npt.NDArray[np.float64]] = None,
     closing_horizon_ms: float = 100.0,
     event_samples: Optional[int] = None,
+    closing: str = "auto",
+    event_tol: Optional[float] = None,
 ) -> Dict[str, Any]: ...
 def gas_injected_mass_mg(
     injection_time_ms: float,
@@ -68,6 +70,8 @@ def gas_injected_mass_mg(
     dt_ms: float = 1.0 / 3200.0,
     closing_horizon_ms: float = 100.0,
     model: str = "dimensionless",
+    closing: str = "auto",
+    event_tol: Optional[float] = None,
 ) -> float: ...
 def gas_chart(
     injection_time_ms: npt.NDArray[np.float64],
@@ -82,6 +86,8 @@ def gas_chart(
     closing_horizon_ms: float = 100.0,
     parallel: bool = True,
     model: str = "dimensionless",
+    closing: str = "auto",
+    event_tol: Optional[float] = None,
 ) -> npt.NDArray[np.float64]: ...
 def gas_sweep(
     injection_time_ms: npt.NDArray[np.float64],
@@ -94,6 +100,7 @@ def gas_sweep(
     atol: Optional[float] = None,
     dt_ms: float = 1.0 / 3200.0,
     closing_horizon_ms: float = 100.0,
+    closing: str = "auto",
 ) -> Tuple[npt.NDArray[np.float64], List[Optional[str]]]: ...
 
 # --- rust/py/src/jet.rs ---------------------------------------------------------------------

@@ -323,23 +323,25 @@ class GasInjector:
 
     # ------------------------------------------------------------------ runs
     def _run_kw(self, integrator: str, rtol: float, atol: Optional[float], dt_ms: float,
-                closing_horizon_ms: float) -> Dict[str, Any]:
+                closing_horizon_ms: float, closing: str = "auto") -> Dict[str, Any]:
         return dict(
             params=self._params, effects=self._effects, form=self._form,
             integrator=_check_integrator(integrator), rtol=_real("rtol", rtol),
             atol=None if atol is None else _real("atol", atol), dt_ms=_real("dt_ms", dt_ms),
-            closing_horizon_ms=_real("closing_horizon_ms", closing_horizon_ms),
+            closing_horizon_ms=_real("closing_horizon_ms", closing_horizon_ms), closing=closing,
         )
 
     def simulate(self, injection_time_ms: float, pressure_bar: float = 9.0, *, integrator: str = "dopri5",
                  rtol: float = 1e-8, atol: Optional[float] = None, dt_ms: float = PAPER_EULER_DT_MS,
                  sample_times_ms: Optional[Sequence[float]] = None, closing_horizon_ms: float = 100.0,
-                 event_samples: Optional[int] = None) -> GasInjection:
+                 event_samples: Optional[int] = None, closing: str = "auto") -> GasInjection:
         """One injection of ``injection_time_ms`` at rail pressure ``pressure_bar`` (absolute):
         trajectory, dense samples at ``sample_times_ms`` (sorted), event log, injected mass.
         ``atol`` defaults to ``rtol`` (the state is O(1)); ``dt_ms`` is the fixed step of
-        'euler' / 'rk4' (paper: 1/3200 ms)."""
-        kw = self._run_kw(integrator, rtol, atol, dt_ms, closing_horizon_ms)
+        'euler' / 'rk4' (paper: 1/3200 ms). ``closing``: the phase after the pulse end in closed
+        form ("analytic", where it is linear), integrated ("numerical"), or "auto" (closed form for
+        dopri5 / rk4, numerical for euler); see :meth:`chart`."""
+        kw = self._run_kw(integrator, rtol, atol, dt_ms, closing_horizon_ms, closing)
         samples = None if sample_times_ms is None else _times("sample_times_ms", sample_times_ms)
         if event_samples is not None and (isinstance(event_samples, bool) or not isinstance(event_samples, numbers.Integral) or event_samples < 0):
             raise ValueError(f"event_samples = {event_samples!r} must be an integer in [0, 64]")
@@ -349,21 +351,29 @@ class GasInjector:
 
     def injected_mass_mg(self, injection_time_ms: float, pressure_bar: float = 9.0, *, integrator: str = "dopri5",
                          rtol: float = 1e-8, atol: Optional[float] = None, dt_ms: float = PAPER_EULER_DT_MS,
-                         closing_horizon_ms: float = 100.0, model: str = "dimensionless") -> float:
+                         closing_horizon_ms: float = 100.0, model: str = "dimensionless",
+                         closing: str = "auto") -> float:
         """The injected mass of one pulse [mg] (eq. 16, closing bounces included).
-        ``model="si"`` runs the SI form of the base model instead (a check)."""
-        kw = self._run_kw(integrator, rtol, atol, dt_ms, closing_horizon_ms)
+        ``model="si"`` runs the SI form of the base model instead (a check). ``closing``: see
+        :meth:`chart`."""
+        kw = self._run_kw(integrator, rtol, atol, dt_ms, closing_horizon_ms, closing)
         return float(_core.gas_injected_mass_mg(_real("injection_time_ms", injection_time_ms),
                                                 _real("pressure_bar", pressure_bar), model=model, **kw))
 
     def chart(self, injection_time_ms: Union[float, Sequence[float], np.ndarray], pressure_bar: float = 9.0, *,
               integrator: str = "dopri5", rtol: float = 1e-8, atol: Optional[float] = None,
               dt_ms: float = PAPER_EULER_DT_MS, closing_horizon_ms: float = 100.0, parallel: bool = True,
-              model: str = "dimensionless") -> np.ndarray:
+              model: str = "dimensionless", closing: str = "auto") -> np.ndarray:
         """The injected-mass chart [mg] for the pulse lengths ``injection_time_ms`` (any order):
         the opening phase is integrated once, the closing phases in parallel (bit-identical to
-        serial)."""
-        kw = self._run_kw(integrator, rtol, atol, dt_ms, closing_horizon_ms)
+        serial).
+
+        ``closing`` is how the phase after the pulse end is computed: "analytic" in closed form
+        wherever it is linear (no eddy_current_lag, current_decay, rail_pressure_drop or
+        user-defined terms; exact), "numerical" with the integrator, "auto" (default): closed form
+        for dopri5 and rk4, numerical for euler (the paper's procedure, whose first-order errors
+        in opening and closing cancel in the long-pulse zone)."""
+        kw = self._run_kw(integrator, rtol, atol, dt_ms, closing_horizon_ms, closing)
         ts = _times("injection_time_ms", injection_time_ms)
         return _core.gas_chart(ts, _real("pressure_bar", pressure_bar), parallel=bool(parallel), model=model, **kw)
 
@@ -371,7 +381,7 @@ class GasInjector:
               pressures_bar: Union[float, Sequence[float], np.ndarray] = 9.0, *,
               param_sets: Optional[Sequence["GasInjector"]] = None, integrator: str = "dopri5",
               rtol: float = 1e-8, atol: Optional[float] = None, dt_ms: float = PAPER_EULER_DT_MS,
-              closing_horizon_ms: float = 100.0) -> GasSweep:
+              closing_horizon_ms: float = 100.0, closing: str = "auto") -> GasSweep:
         """2-D sweep: (parameter sets x pressures) x pulse lengths, parallel across items. Each
         item fails alone (its row is NaN, its error in ``errors``). ``param_sets`` default:
         this injector only. Rows are ordered set-major: (set 0, p0), (set 0, p1), ..."""
@@ -392,7 +402,7 @@ class GasInjector:
                 pressures.append(float(p))
         kw = dict(integrator=_check_integrator(integrator), rtol=_real("rtol", rtol),
                   atol=None if atol is None else _real("atol", atol), dt_ms=_real("dt_ms", dt_ms),
-                  closing_horizon_ms=_real("closing_horizon_ms", closing_horizon_ms))
+                  closing_horizon_ms=_real("closing_horizon_ms", closing_horizon_ms), closing=closing)
         masses, errors = _core.gas_sweep(ts, np.asarray(pressures, dtype=np.float64), plist, elist,
                                          form="dimensionless", **kw)
         return GasSweep(injection_time_ms=ts, pressures_bar=ps, masses_mg=masses, errors=list(errors), items=items)

@@ -5,7 +5,7 @@
 
 use crate::convert::{finite, method_from, to_py_err, vec1};
 use jetcore_core::models::gas::{
-    self as gas, DimensionlessParams, GasEffects, GasInjector, GasInjectorSi, Injection, PhysicalParams,
+    self as gas, Closing, DimensionlessParams, GasEffects, GasInjector, GasInjectorSi, Injection, PhysicalParams,
     RunConfig, SweepItem, Trajectory, GAS_EFFECTS,
 };
 use jetcore_core::Options;
@@ -91,16 +91,41 @@ fn pulse_ms(name: &str, t: f64) -> PyResult<f64> {
     Ok(t)
 }
 
+/// Options of a run beyond the integrator: the closing phase, its horizon, and the event layer.
+pub(crate) struct RunExtras<'a> {
+    /// "auto" (closed form for dopri5 and rk4, numerical for euler), "analytic" or "numerical"
+    /// ([`Closing`]).
+    pub closing: &'a str,
+    pub closing_horizon_ms: f64,
+    pub event_samples: Option<usize>,
+    /// Relative time tolerance of event location (default 1e-12, allowed [1e-16, 1e-6]).
+    pub event_tol: Option<f64>,
+}
+
+impl Default for RunExtras<'_> {
+    fn default() -> Self {
+        RunExtras { closing: "auto", closing_horizon_ms: 100.0, event_samples: None, event_tol: None }
+    }
+}
+
 /// Integrator from its Python name; `atol` defaults to `rtol` (the model's state is O(1)).
-pub(crate) fn run_config(integrator: &str, rtol: f64, atol: Option<f64>, dt_ms: f64, closing_horizon_ms: f64, event_samples: Option<usize>) -> PyResult<RunConfig> {
+pub(crate) fn run_config(integrator: &str, rtol: f64, atol: Option<f64>, dt_ms: f64, extras: RunExtras<'_>) -> PyResult<RunConfig> {
     let method = method_from(integrator, rtol, atol.unwrap_or(rtol), dt_ms)?;
     let mut cfg = RunConfig::with_method(method);
-    cfg.closing_horizon_ms = finite("closing_horizon_ms", closing_horizon_ms)?;
-    if let Some(n) = event_samples {
+    cfg.closing_horizon_ms = finite("closing_horizon_ms", extras.closing_horizon_ms)?;
+    cfg.closing = Closing::from_name(extras.closing).map_err(to_py_err)?;
+    if let Some(n) = extras.event_samples {
         if n > 64 {
             return Err(PyValueError::new_err(format!("event_samples = {n} is outside the allowed range [0, 64]")));
         }
         cfg.options = Options { event_samples: n, ..cfg.options };
+    }
+    if let Some(tol) = extras.event_tol {
+        let tol = finite("event_tol", tol)?;
+        if !(1e-16..=1e-6).contains(&tol) {
+            return Err(PyValueError::new_err(format!("event_tol = {tol} is outside the allowed range [1e-16, 1e-6]")));
+        }
+        cfg.options = Options { event_tol: tol, ..cfg.options };
     }
     cfg.validate().map_err(to_py_err)?;
     Ok(cfg)
@@ -252,11 +277,14 @@ fn gas_effects_catalogue<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
     Ok(l)
 }
 
-/// One injection: trajectory (every step end and reset), dense samples, event log, mass.
+/// One injection: trajectory (every step end and reset; in a closed-form closing phase every
+/// sub-step of at most 0.02 theta and every reset), dense samples (exact there), event log, mass.
+/// `closing`: "auto" (closed form for dopri5 / rk4, numerical for euler), "analytic",
+/// "numerical"; `event_tol`: relative time tolerance of event location.
 #[pyfunction]
 #[pyo3(signature = (injection_time_ms, pressure_bar=9.0, params=None, effects=None, form="dimensionless",
     integrator="dopri5", rtol=1e-8, atol=None, dt_ms=1.0/3200.0, sample_times_ms=None,
-    closing_horizon_ms=100.0, event_samples=None))]
+    closing_horizon_ms=100.0, event_samples=None, closing="auto", event_tol=None))]
 #[allow(clippy::too_many_arguments)]
 fn gas_simulate<'py>(
     py: Python<'py>,
@@ -272,10 +300,12 @@ fn gas_simulate<'py>(
     sample_times_ms: Option<&Bound<'py, PyAny>>,
     closing_horizon_ms: f64,
     event_samples: Option<usize>,
+    closing: &str,
+    event_tol: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let t = pulse_ms("injection_time_ms", injection_time_ms)?;
     let model = model_from(form, params, effects, pressure_bar)?;
-    let cfg = run_config(integrator, rtol, atol, dt_ms, closing_horizon_ms, event_samples)?;
+    let cfg = run_config(integrator, rtol, atol, dt_ms, RunExtras { closing, closing_horizon_ms, event_samples, event_tol })?;
     let samples = match sample_times_ms {
         Some(a) if !a.is_none() => times_from("sample_times_ms", a)?,
         _ => Vec::new(),
@@ -284,10 +314,12 @@ fn gas_simulate<'py>(
     injection_dict(py, &inj)
 }
 
-/// The injected mass of one pulse [mg].
+/// The injected mass of one pulse [mg]. `closing`: "auto" (closed form for dopri5 / rk4,
+/// numerical for euler), "analytic", "numerical".
 #[pyfunction]
 #[pyo3(signature = (injection_time_ms, pressure_bar=9.0, params=None, effects=None, form="dimensionless",
-    integrator="dopri5", rtol=1e-8, atol=None, dt_ms=1.0/3200.0, closing_horizon_ms=100.0, model="dimensionless"))]
+    integrator="dopri5", rtol=1e-8, atol=None, dt_ms=1.0/3200.0, closing_horizon_ms=100.0, model="dimensionless",
+    closing="auto", event_tol=None))]
 #[allow(clippy::too_many_arguments)]
 fn gas_injected_mass_mg(
     py: Python<'_>,
@@ -302,9 +334,11 @@ fn gas_injected_mass_mg(
     dt_ms: f64,
     closing_horizon_ms: f64,
     model: &str,
+    closing: &str,
+    event_tol: Option<f64>,
 ) -> PyResult<f64> {
     let t = pulse_ms("injection_time_ms", injection_time_ms)?;
-    let cfg = run_config(integrator, rtol, atol, dt_ms, closing_horizon_ms, None)?;
+    let cfg = run_config(integrator, rtol, atol, dt_ms, RunExtras { closing, closing_horizon_ms, event_tol, ..RunExtras::default() })?;
     match model {
         "dimensionless" => {
             let m = model_from(form, params, effects, pressure_bar)?;
@@ -331,11 +365,12 @@ fn si_model(form: &str, params: Option<&Bound<'_, PyDict>>, effects: Option<&Bou
 }
 
 /// The injected-mass chart [mg] for an array of pulse lengths [ms] (opening phase once, closing
-/// phases in parallel unless `parallel=False`; bit-identical either way).
+/// phases in parallel unless `parallel=False`; bit-identical either way). `closing`: "auto"
+/// (closed form for dopri5 / rk4, numerical for euler), "analytic", "numerical".
 #[pyfunction]
 #[pyo3(signature = (injection_time_ms, pressure_bar=9.0, params=None, effects=None, form="dimensionless",
     integrator="dopri5", rtol=1e-8, atol=None, dt_ms=1.0/3200.0, closing_horizon_ms=100.0, parallel=true,
-    model="dimensionless"))]
+    model="dimensionless", closing="auto", event_tol=None))]
 #[allow(clippy::too_many_arguments)]
 fn gas_chart<'py>(
     py: Python<'py>,
@@ -351,9 +386,11 @@ fn gas_chart<'py>(
     closing_horizon_ms: f64,
     parallel: bool,
     model: &str,
+    closing: &str,
+    event_tol: Option<f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let ts = times_from("injection_time_ms", injection_time_ms)?;
-    let cfg = run_config(integrator, rtol, atol, dt_ms, closing_horizon_ms, None)?;
+    let cfg = run_config(integrator, rtol, atol, dt_ms, RunExtras { closing, closing_horizon_ms, event_tol, ..RunExtras::default() })?;
     let out = match model {
         "dimensionless" => {
             let m = model_from(form, params, effects, pressure_bar)?;
@@ -373,7 +410,7 @@ fn gas_chart<'py>(
 /// Returns (masses_mg [n_items x n_pulses], NaN rows for failed items; errors: list of str or None).
 #[pyfunction]
 #[pyo3(signature = (injection_time_ms, pressures_bar, params_list, effects_list, form="dimensionless",
-    integrator="dopri5", rtol=1e-8, atol=None, dt_ms=1.0/3200.0, closing_horizon_ms=100.0))]
+    integrator="dopri5", rtol=1e-8, atol=None, dt_ms=1.0/3200.0, closing_horizon_ms=100.0, closing="auto"))]
 #[allow(clippy::too_many_arguments)]
 fn gas_sweep<'py>(
     py: Python<'py>,
@@ -387,6 +424,7 @@ fn gas_sweep<'py>(
     atol: Option<f64>,
     dt_ms: f64,
     closing_horizon_ms: f64,
+    closing: &str,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyList>)> {
     let ts = times_from("injection_time_ms", injection_time_ms)?;
     // Pressures are checked per item by the core (a bad one fails its row only).
@@ -406,7 +444,7 @@ fn gas_sweep<'py>(
             effects_list.len()
         )));
     }
-    let cfg = run_config(integrator, rtol, atol, dt_ms, closing_horizon_ms, None)?;
+    let cfg = run_config(integrator, rtol, atol, dt_ms, RunExtras { closing, closing_horizon_ms, ..RunExtras::default() })?;
     let mut items = Vec::with_capacity(n);
     for (k, &p_bar) in ps.iter().enumerate() {
         let pd = params_list.get_item(k)?;

@@ -59,9 +59,11 @@ fn assemble<'py>(py: Python<'py>, n_sets: usize, n_exp: usize, sizes: &[usize], 
 
 /// Predict gas-injector observations. `groups`: dicts with `pressure_bar`, `supply_voltage_V`,
 /// `temperature_K`, `pulses_ms` (chart masses) and `traces` [(pulse_ms, [(quantity, time_ms)])].
+/// `closing`: "auto" (closed form for dopri5 / rk4, numerical for euler), "analytic",
+/// "numerical"; traces through a closed-form closing phase are sampled from the closed form.
 /// Returns (array (n_sets, n_obs), errors per set).
 #[pyfunction]
-#[pyo3(signature = (param_sets, effects, groups, *, form="dimensionless", integrator="dopri5", rtol=1e-8, atol=None, dt_ms=1.0/3200.0, custom=None, parallel=true))]
+#[pyo3(signature = (param_sets, effects, groups, *, form="dimensionless", integrator="dopri5", rtol=1e-8, atol=None, dt_ms=1.0/3200.0, custom=None, parallel=true, closing="auto"))]
 #[allow(clippy::too_many_arguments)]
 fn gas_predict<'py>(
     py: Python<'py>,
@@ -75,12 +77,14 @@ fn gas_predict<'py>(
     dt_ms: f64,
     custom: Option<Custom>,
     parallel: bool,
+    closing: &str,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyList>)> {
     if param_sets.len() != effects.len() {
         return Err(PyValueError::new_err(format!("{} parameter sets but {} effect sets", param_sets.len(), effects.len())));
     }
     custom_rows(&custom, param_sets.len())?;
-    let cfg = crate::gas::run_config(integrator, rtol, atol, dt_ms, 100.0, None)?;
+    let extras = crate::gas::RunExtras { closing, ..crate::gas::RunExtras::default() };
+    let cfg = crate::gas::run_config(integrator, rtol, atol, dt_ms, extras)?;
     let mut specs = Vec::with_capacity(param_sets.len());
     for (i, (p, e)) in param_sets.iter().zip(&effects).enumerate() {
         let params = crate::gas::params_from(form, Some(p))?;

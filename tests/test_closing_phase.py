@@ -1,0 +1,138 @@
+"""The gas injector's closing phase in closed form (paper 001, eq. 10 after the pulse, with I = 0:
+a linear ODE with constant coefficients between events; rust/core/src/models/gas/closing.rs)
+against the numerical path, over random parameter sets and pulse lengths (hypothesis), and the
+``closing`` option of the bindings.
+
+The reference is the numerical closing phase at a tight tolerance: DOPRI5 rtol 1e-12 with event
+times located to 1e-15 of the run (at the default event tolerance, 1e-12, the reference's own
+event-location error is ~1e-9 mg). Both runs share the opening phase (the same integration up to
+the pulse end), so the difference is the closing phase's alone. ``lift_saturated_flow`` clips the
+flow integrand at X = 1 - s, a kink DOPRI5 does not locate: there the reference converges to the
+closed form only as its tolerance falls (worst case seen: 5.5e-8 mg at rtol 1e-12, 2e-11 mg at
+1e-13), so those cases use rtol 1e-13 and a bound of 1e-8 mg (worst seen over 377 random
+saturated sets: 2.8e-9 mg). Without saturation the worst seen over 1000 random sets (1628
+pulses) is 4.6e-11 mg.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from jetcore import _core
+from jetcore.gas import GasInjector
+
+TIGHT = dict(integrator="dopri5", rtol=1e-12, event_tol=1e-15)
+TIGHTER = dict(TIGHT, rtol=1e-13)
+AGREE_MG = 1e-9
+AGREE_SATURATED_MG = 1e-8
+PAPER = GasInjector.paper()
+
+
+def _chart(ts, pressure_bar, params, effects, closing, **kw):
+    """(masses, None) or (None, error message)."""
+    try:
+        return _core.gas_chart(np.asarray(ts, dtype=float), pressure_bar, params=params, effects=effects,
+                               closing=closing, parallel=False, **kw), None
+    except (ValueError, RuntimeError) as e:
+        return None, str(e)
+
+
+parameter_sets = st.fixed_dictionaries({
+    "zeta": st.one_of(st.floats(0.0, 0.3), st.floats(0.9, 2.0)),   # under- and overdamped
+    "g3": st.floats(0.9, 1.6),
+    "g4": st.one_of(st.just(0.0), st.floats(0.5, 2.5)),            # with and without friction
+    "g5": st.floats(-0.8, 0.0),
+    "xi": st.floats(0.2, 0.85),
+    "g1_minus": st.one_of(st.just(0.0), st.floats(0.0, 0.6)),      # remanent force
+})
+effect_sets = st.fixed_dictionaries({}, optional={
+    "gap_force_gain": st.floats(0.0, 2.0),
+    "xi_seat_delta": st.floats(-0.15, 0.1),
+    "lift_saturation": st.floats(0.05, 0.6),
+    "source_resistance_ohm": st.floats(0.0, 2.0),
+})
+pulse_lists = st.lists(st.floats(0.5, 6.0), min_size=1, max_size=3)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(params=parameter_sets, effects=effect_sets, pressure_bar=st.floats(3.0, 12.0), pulses=pulse_lists)
+def test_closed_form_closing_agrees_with_the_numerical_path(params, effects, pressure_bar, pulses):
+    saturated = effects.get("lift_saturation", 0.0) > 0.0
+    ref, tol = (TIGHTER, AGREE_SATURATED_MG) if saturated else (TIGHT, AGREE_MG)
+    exact, e1 = _chart(pulses, pressure_bar, params, effects, "analytic", **ref)
+    numerical, e2 = _chart(pulses, pressure_bar, params, effects, "numerical", **ref)
+    # The same rules: the same failures (a needle that sticks open runs out of closing horizon).
+    assert (e1 is None) == (e2 is None), (e1, e2)
+    if e1 is not None:
+        return
+    np.testing.assert_array_less(np.abs(exact - numerical), tol)
+
+
+def test_agreement_over_the_paper_chart():
+    ts = np.round(np.arange(1.0, 6.0001, 0.05), 10)
+    p = PAPER.dimensionless()
+    exact, _ = _chart(ts, 9.0, p, {}, "analytic", **TIGHT)
+    numerical, _ = _chart(ts, 9.0, p, {}, "numerical", **TIGHT)
+    assert np.max(np.abs(exact - numerical)) < AGREE_MG
+    # At the default tolerances both are within the numerical path's own error of each other.
+    assert np.max(np.abs(PAPER.chart(ts) - PAPER.chart(ts, closing="numerical"))) < 1e-6
+
+
+def test_auto_is_the_closed_form_except_for_euler():
+    ts = np.array([1.5, 2.5, 5.0])
+    for kw, analytic in (({}, True), ({"integrator": "rk4", "dt_ms": 1e-3}, True), ({"integrator": "euler"}, False)):
+        auto = PAPER.chart(ts, **kw)
+        same = PAPER.chart(ts, closing="analytic" if analytic else "numerical", **kw)
+        other = PAPER.chart(ts, closing="numerical" if analytic else "analytic", **kw)
+        assert np.array_equal(auto, same) and not np.array_equal(auto, other), kw
+    # The single-pulse function and the trace use the same closing phase as the chart's default.
+    assert PAPER.injected_mass_mg(2.0) == PAPER.simulate(2.0).injected_mass_mg
+    assert PAPER.injected_mass_mg(2.0) == pytest.approx(PAPER.chart([2.0])[0], abs=1e-6)
+
+
+def test_nonlinear_closing_phases_fall_back_to_the_numerical_path():
+    ts = np.array([1.5, 2.5, 5.0])
+    for name, value in (("tau_eddy_ms", 0.2), ("tau_off_ms", 0.3), ("rail_compliance", 0.05)):
+        g = PAPER.with_params(**{name: value})
+        assert np.array_equal(g.chart(ts, closing="analytic"), g.chart(ts, closing="numerical")), name
+
+
+def test_traces_through_the_closed_form_are_exact_samples():
+    times = np.round(np.arange(2.0, 5.0, 0.05), 10)
+    a = PAPER.simulate(2.0, sample_times_ms=times, closing="analytic")
+    d = _core.gas_simulate(2.0, 9.0, params=PAPER.dimensionless(), sample_times_ms=times, closing="numerical",
+                           **TIGHT)
+    np.testing.assert_allclose(a.samples["lift"], d["samples"]["lift"], atol=1e-7)
+    np.testing.assert_allclose(a.samples["mass_mg"], d["samples"]["mass_mg"], atol=1e-6)
+    assert list(a.events["label"]) == list(d["events"]["label"])
+    # A smooth trace (sub-steps, not only the events), in [0, 1], mass never decreasing.
+    after = a.t_ms > 2.0
+    assert after.sum() > 2 * len(a.events["label"])
+    assert a.lift.min() >= 0.0 and a.lift.max() <= 1.0
+    assert np.all(np.diff(a.mass_mg) >= 0.0)
+
+
+def test_predict_takes_the_closing_option():
+    group = {"pressure_bar": 9.0, "supply_voltage_V": 13.0, "temperature_K": 293.0, "pulses_ms": [1.5, 2.5, 5.0],
+             "traces": [(2.0, [("needle_lift", 2.6), ("current", 1.0)])]}
+    p = PAPER.dimensionless()
+    default, err = _core.gas_predict([p], [{}], [group])
+    assert err == [None]
+    np.testing.assert_array_equal(default[0, :3], PAPER.chart([1.5, 2.5, 5.0]))
+    numerical, _ = _core.gas_predict([p], [{}], [group], closing="numerical")
+    np.testing.assert_array_equal(numerical[0, :3], PAPER.chart([1.5, 2.5, 5.0], closing="numerical"))
+    np.testing.assert_allclose(default, numerical, atol=1e-6)
+
+
+@pytest.mark.parametrize("call", [
+    lambda: PAPER.chart([2.0], closing="exact"),
+    lambda: PAPER.injected_mass_mg(2.0, closing=""),
+    lambda: _core.gas_predict([PAPER.dimensionless()], [{}], [{"pressure_bar": 9.0, "supply_voltage_V": 13.0,
+                                                               "temperature_K": 293.0, "pulses_ms": [2.0]}],
+                              closing="closed"),
+    lambda: _core.gas_chart(np.array([2.0]), 9.0, event_tol=0.1),
+])
+def test_bad_closing_options_are_value_errors(call):
+    with pytest.raises(ValueError) as info:
+        call()
+    assert "closing" in str(info.value) or "event_tol" in str(info.value)
