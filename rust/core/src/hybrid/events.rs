@@ -121,6 +121,28 @@ impl EventMemory {
         }
     }
 
+    /// [`EventMemory::advance`] and, when it does not cross, [`EventMemory::set`], in one go:
+    /// returns the reference value (the pre-crossing sample) when function `k` crosses in `dir`.
+    #[inline]
+    pub fn sample(&mut self, k: usize, dir: Direction, g: f64) -> Option<f64> {
+        let band = self.band[k];
+        let r = &mut self.reference[k];
+        match *r {
+            Some(g0) => {
+                if dir.crosses(g0, g) {
+                    return Some(g0);
+                }
+                *r = Some(g);
+            }
+            None => {
+                if g.abs() > band {
+                    *r = Some(g);
+                }
+            }
+        }
+        None
+    }
+
     /// Accept the sample `g` as the new reference of a function that did not cross.
     #[inline]
     pub fn set(&mut self, k: usize, g: f64) {

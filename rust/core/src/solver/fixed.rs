@@ -21,6 +21,9 @@ pub struct FixedStep<const N: usize> {
     kind: FixedKind,
     dt: f64,
     t_grid0: f64,
+    /// The last step ended on the grid point t_grid0 + n dt at this time (the next one is n + 1):
+    /// saves the floor of `next_grid_index` on every uncut step.
+    on_grid: Option<(f64, f64)>,
     f0: State<N>,
     // The last accepted step, for the interpolant.
     t_old: f64,
@@ -34,13 +37,29 @@ pub struct FixedStep<const N: usize> {
 impl<const N: usize> FixedStep<N> {
     pub fn new(kind: FixedKind, dt: f64, t0: f64) -> Self {
         let z = State::<N>::zeros();
-        FixedStep { kind, dt, t_grid0: t0, f0: z, t_old: t0, h_old: 0.0, y_old: z, y_new: z, f_old: z, stats: Stats::default() }
+        FixedStep {
+            kind,
+            dt,
+            t_grid0: t0,
+            on_grid: None,
+            f0: z,
+            t_old: t0,
+            h_old: 0.0,
+            y_old: z,
+            y_new: z,
+            f_old: z,
+            stats: Stats::default(),
+        }
     }
 
-    /// The next grid point strictly after `t` (a point closer than 1e-9 dt counts as reached).
-    fn next_grid_point(&self, t: f64) -> f64 {
-        let n = ((t - self.t_grid0) / self.dt + 1e-9).floor() + 1.0;
-        self.t_grid0 + n * self.dt
+    /// The index n + 1 of the next grid point t_grid0 + (n + 1) dt strictly after `t` (a point
+    /// closer than 1e-9 dt counts as reached).
+    fn next_grid_index(&self, t: f64) -> f64 {
+        match self.on_grid {
+            // The n that the floor below gives for a step that ended on grid point n.
+            Some((t_on, n)) if t_on == t => n + 1.0,
+            _ => ((t - self.t_grid0) / self.dt + 1e-9).floor() + 1.0,
+        }
     }
 }
 
@@ -50,9 +69,15 @@ impl<const N: usize> Stepper<N> for FixedStep<N> {
         self.stats.n_rhs += 1;
     }
 
+    // One right-hand side per step: the call and the returned state would cost as much as the step.
+    #[inline(always)]
     fn step<S: System<N>>(&mut self, sys: &S, t: f64, y: &State<N>, t_limit: f64) -> Result<(f64, State<N>), SolveError> {
-        let grid = self.next_grid_point(t);
+        let n = self.next_grid_index(t);
+        let grid = self.t_grid0 + n * self.dt;
         let t1 = if grid >= t_limit { t_limit } else { grid };
+        // Ending exactly on grid point n: the next step's index is n + 1 (the floor would say so
+        // too, the point being within 1e-9 dt of n dt).
+        self.on_grid = if t1 == grid { Some((t1, n)) } else { None };
         let h = t1 - t;
         if !(h > 0.0) {
             return Err(SolveError::StepTooSmall { t, h });

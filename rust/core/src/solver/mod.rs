@@ -222,30 +222,31 @@ fn run<const N: usize, S: System<N>, O: Observer<N>, St: Stepper<N>>(
         let n_ev = sys.n_events();
         let mut hit: Option<(usize, f64)> = None;
         if n_ev > 0 {
-            samples.clear();
-            for j in 1..=opts.event_samples {
-                samples.push(t + (t1 - t) * (j as f64) / (opts.event_samples as f64 + 1.0));
-            }
-            samples.push(t1);
+            let sample_times: &[f64] = if opts.event_samples == 0 {
+                std::slice::from_ref(&t1)
+            } else {
+                samples.clear();
+                for j in 1..=opts.event_samples {
+                    samples.push(t + (t1 - t) * (j as f64) / (opts.event_samples as f64 + 1.0));
+                }
+                samples.push(t1);
+                &samples
+            };
             let mut ta = t;
-            for &tb in samples.iter() {
+            for &tb in sample_times {
                 let yb = if tb == t1 { y1 } else { stepper.dense(tb) };
                 for k in 0..n_ev {
                     let (gb, dir) = sys.event(k, tb, &yb);
                     if !gb.is_finite() {
                         return Err(SolveError::NonFinite { t: tb });
                     }
-                    let ga = d.memory.reference[k];
-                    if d.memory.advance(k, dir, gb) {
-                        let ga = ga.unwrap_or(gb);
+                    if let Some(ga) = d.memory.sample(k, dir, gb) {
                         let tol = opts.event_tol * d.time_scale(tb);
                         let g = |s: f64| sys.event(k, s, &stepper.dense(s)).0;
                         let root = locate(g, dir, ta, ga, tb, gb, tol);
                         if hit.map_or(true, |(_, tr)| root < tr) {
                             hit = Some((k, root));
                         }
-                    } else {
-                        d.memory.set(k, gb);
                     }
                 }
                 if hit.is_some() {

@@ -602,6 +602,7 @@ impl GasInjector {
 }
 
 impl System<6> for GasInjector {
+    #[inline(always)]
     fn rhs(&self, t: f64, y: &State<6>) -> State<6> {
         let c = &self.c;
         let v = y[idx::VELOCITY];
@@ -645,7 +646,8 @@ impl System<6> for GasInjector {
         self.n_slots
     }
 
-    #[inline]
+    // Called for every active slot at every sample of every step: inlined into the driver.
+    #[inline(always)]
     fn event(&self, k: usize, t: f64, y: &State<6>) -> (f64, Direction) {
         match self.slots[k] {
             Slot::Seat => (y[idx::LIFT], Direction::Falling),
