@@ -99,7 +99,10 @@ impl<const N: usize> Stepper<N> for FixedStep<N> {
         self.t_old = t;
         self.h_old = h;
         self.y_old = *y;
-        self.y_new = y1;
+        if self.kind == FixedKind::Rk4 {
+            // (Euler's interpolant recomputes y1 = y_old + f_old h: the same operations.)
+            self.y_new = y1;
+        }
         self.f_old = k1;
         self.f0 = sys.rhs(t1, &y1);
         self.stats.n_rhs += 1;
@@ -111,7 +114,10 @@ impl<const N: usize> Stepper<N> for FixedStep<N> {
     fn dense(&self, t: f64) -> State<N> {
         let s = (t - self.t_old) / self.h_old;
         match self.kind {
-            FixedKind::Euler => self.y_old + (self.y_new - self.y_old) * s,
+            FixedKind::Euler => {
+                let y_new = self.y_old + self.f_old * self.h_old;
+                self.y_old + (y_new - self.y_old) * s
+            }
             FixedKind::Rk4 => {
                 // Cubic Hermite on [t_old, t_old + h] from y and f at both ends.
                 let h = self.h_old;

@@ -79,6 +79,8 @@ pub struct Oscillator {
     zeta: f64,
     k: f64,
     damping: Damping,
+    /// Where a flight's Taylor series holds: SERIES_REACH / R, R the largest |root|.
+    t_series: f64,
 }
 
 impl Oscillator {
@@ -92,7 +94,11 @@ impl Oscillator {
             let mu = lambda.sqrt();
             Damping::Over { mu, slow: -k / (zeta + mu), fast: -zeta - mu }
         };
-        Oscillator { zeta, k, damping }
+        let reach = match damping {
+            Damping::Under { .. } | Damping::Critical => k.sqrt(),
+            Damping::Over { fast, .. } => -fast,
+        };
+        Oscillator { zeta, k, damping, t_series: SERIES_REACH / reach }
     }
 
     /// (p, q) = e^(-zeta t) (C(t), S(t)) (module docs).
@@ -180,11 +186,7 @@ impl Flight {
             coef[n] = d1 * INV_FACTORIAL[n];
             (d0, d1) = (d1, -z2 * d1 - k * d0);
         }
-        let reach = match osc.damping {
-            Damping::Under { .. } | Damping::Critical => k.sqrt(),
-            Damping::Over { fast, .. } => -fast,
-        };
-        Flight { osc, xp, x0, v0, y0: x0 - xp, coef, t_series: SERIES_REACH / reach }
+        Flight { osc, xp, x0, v0, y0: x0 - xp, coef, t_series: osc.t_series }
     }
 
     /// X and X' from the Taylor series (Horner).
