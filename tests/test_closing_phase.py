@@ -6,12 +6,16 @@ against the numerical path, over random parameter sets and pulse lengths (hypoth
 The reference is the numerical closing phase at a tight tolerance: DOPRI5 rtol 1e-12 with event
 times located to 1e-15 of the run (at the default event tolerance, 1e-12, the reference's own
 event-location error is ~1e-9 mg). Both runs share the opening phase (the same integration up to
-the pulse end), so the difference is the closing phase's alone. ``lift_saturated_flow`` clips the
-flow integrand at X = 1 - s, a kink DOPRI5 does not locate: there the reference converges to the
-closed form only as its tolerance falls (worst case seen: 5.5e-8 mg at rtol 1e-12, 2e-11 mg at
-1e-13), so those cases use rtol 1e-13 and a bound of 1e-8 mg (worst seen over 377 random
-saturated sets: 2.8e-9 mg). Without saturation the worst seen over 1000 random sets (1628
-pulses) is 4.6e-11 mg.
+the pulse end), so the difference is the closing phase's alone. Worst seen over 3000 random sets
+(4733 pulses) without saturation: 6.9e-11 mg.
+
+``lift_saturated_flow`` clips the flow integrand at X = 1 - s, a kink DOPRI5 does not locate;
+worse, a bounce whose apex exceeds 1 - s by ~1e-5 puts a short plateau into the integrand that a
+step can jump without its error estimate noticing. The closed form splits the flight there
+exactly (checked against quadrature in the Rust tests); the reference only converges to it as its
+tolerance falls (a grazing apex: 1.2e-7 mg off at rtol 1e-12, 1.2e-10 at 1e-13). Saturated sets
+therefore use rtol 1e-14 and a bound of 5e-8 mg (worst seen over ~1800 random saturated sets:
+9.3e-9 mg; typically below 1e-9).
 """
 
 import numpy as np
@@ -22,9 +26,9 @@ from jetcore import _core
 from jetcore.gas import GasInjector
 
 TIGHT = dict(integrator="dopri5", rtol=1e-12, event_tol=1e-15)
-TIGHTER = dict(TIGHT, rtol=1e-13)
+TIGHTER = dict(TIGHT, rtol=1e-14)
 AGREE_MG = 1e-9
-AGREE_SATURATED_MG = 1e-8
+AGREE_SATURATED_MG = 5e-8
 PAPER = GasInjector.paper()
 
 

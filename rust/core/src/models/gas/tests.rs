@@ -486,8 +486,10 @@ fn euler_at_the_paper_step_against_dopri5() {
 /// (g1- > 0, so gap_dependent_force changes the stiffness) and an overdamped needle. The
 /// reference is DOPRI5 at rtol 1e-12 with event times located to 1e-15 of the run (at the
 /// default 1e-12 its own event-location error is ~1e-9 mg). `lift_saturated_flow`'s clip puts a
-/// kink into the flow integrand that DOPRI5 does not locate: there the reference is good to a
-/// few 1e-9 mg only (it converges to the closed form as its tolerance falls).
+/// kink into the flow integrand that DOPRI5 does not locate (and a plateau, where a bounce's
+/// apex barely exceeds 1 - s, that a step can jump): there the reference is good to a few 1e-9 mg
+/// only (5e-9 here; it converges to the closed form as its tolerance falls), and the closed
+/// form's saturated integral is checked against quadrature in `closing.rs`.
 #[test]
 fn closed_form_closing_agrees_with_the_numerical_path() {
     let ts = pulses(1.0, 6.0, 0.25);
