@@ -3,7 +3,7 @@
 //!
 //! After the pulse end the coil current is zero at once (paper section 1, "instantaneous drop"),
 //! so in free flight the needle obeys a linear ODE with constant coefficients: eq. 10 with I = 0
-//! on the "-" branch, `gap_dependent_force` included (see [`super::model::ClosingLaw`]):
+//! on the "-" branch, `gap_dependent_force` included (`ClosingLaw` in [`super::model`]):
 //!
 //! ```text
 //! X'' + 2 zeta X' + k X = C_s,    k = 1 - (g1-)^2 g,    C_s = (g1-)^2 - g3 P + g5 - g4 s
@@ -33,13 +33,21 @@
 //! machine precision.
 //!
 //! Rules. Every event is applied by the model's own `apply_event` (the same code as on the
-//! numerical path): impact restitution sqrt(xi) per stop, rest when the rebound is slower than
-//! `REST_SPEED` (or its flight shorter than 100 event resolutions; the closed form is exact, so the
-//! fixed-step rule of explicit Euler does not apply here), Karnopp stick at X' = 0 while
-//! |F| <= g4, resting on the lift stop while F >= -g4, and the run ends when the needle rests on
-//! the seat. The time resolution and the Zeno guard are the driver's ([`EventClock`]). A needle
-//! that rests on the lift stop or sticks never moves again (the forces are constant): that is the
+//! numerical path): impact restitution X'+ = -sqrt(xi) X'- per stop (eq. 12, `xi_seat_delta` at
+//! the seat), rest when the rebound is slower than `REST_SPEED` (or its flight shorter than 100
+//! event resolutions; the closed form is exact, so the fixed-step rule of explicit Euler does not
+//! apply here), Karnopp stick at X' = 0 while |F| <= g4, resting on the lift stop while
+//! F >= -g4 (spec/gas-injector.md, "Friction"), and the run ends when the needle rests on the
+//! seat. The time resolution and the Zeno guard are the driver's ([`EventClock`]). A needle that
+//! rests on the lift stop or sticks never moves again (the forces are constant): that is the
 //! closing-horizon error, as on the numerical path.
+//!
+//! Where it does not apply (see `GasInjector::closing_law`): `eddy_current_lag` and
+//! `current_decay` add exponentially decaying forcing (and, with the gap gain, a time-varying
+//! stiffness); the flights would still have closed forms, but the velocity zeros would not, and
+//! with them goes the exact isolation of the events above (the lagged force can also lift the
+//! needle off the seat again). `rail_pressure_drop` couples the flow back into the force, and user
+//! terms are arbitrary. Those closing phases are integrated.
 //!
 //! Output. An observer that wants steps (a trajectory recorder) gets each monotone piece of a
 //! flight in sub-steps of at most [`TRACE_STEP`], with the closed form as the interpolant, so
@@ -58,7 +66,7 @@ use std::f64::consts::PI;
 /// with it; the closing phase is then integrated numerically.
 pub const K_MIN: f64 = 1e-2;
 
-/// Longest sub-step [theta] of a flight handed to an observer that records steps (0.02 theta =
+/// Longest sub-step (theta units) of a flight handed to an observer that records steps (0.02 theta =
 /// 29 us: a smooth trace of the closing bounces).
 pub const TRACE_STEP: f64 = 0.02;
 
