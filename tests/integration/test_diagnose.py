@@ -177,4 +177,5 @@ def test_bundled_datasets_ship_with_the_package_and_match_their_recorded_truth()
         data = bundled(name)
         assert data.model == kind
         again = hidden_effect_table(kind, hidden, **kw)
+        # The files are written by python -m jetcore.data.bundled with the current numerics.
         np.testing.assert_allclose(data.frame["value"].to_numpy(), again.frame["value"].to_numpy(), rtol=0, atol=1e-9)

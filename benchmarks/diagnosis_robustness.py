@@ -1,0 +1,271 @@
+"""Benchmark: the diagnosis on data it did not make.
+
+The data come from the independent reference models (``tests/reference``: scipy ``solve_ivp``,
+sharing no code with jetcore's Rust models), with
+
+- base parameters drawn uniformly within +-SPREAD (default 5 %) of the defaults: every parameter
+  of the model's default free set AND fixed parameters (gas: g5, the release law's two
+  coefficients, Theta+; jet: L, B_af, A_p, L_f), each case seeded;
+- one hidden effect (or none) with a size log-uniform over [MIN, MAX] (default 1/4 to 2) times
+  its typical size, on a random side where both are allowed;
+- the bundled datasets' noise (gas: charts at 8, 9, 10 bar every 0.05 ms, 0.05 mg; jet: coil
+  and piston traces of a 304 V / 25 ms step every 0.5 ms, 0.02 mm).
+
+jetcore then diagnoses each table as a new user would: ``diagnose(default model, data)``, from
+the defaults, not from the truth. Printed: a confusion matrix, truth x verdict, with the
+categories
+
+- **named right**: the verdict names the hidden effect;
+- **named wrong**: it names another effect, or a parameter change as the whole answer while an
+  effect is hidden (a confident wrong name: the worst outcome);
+- **ambiguous with truth** (sets of at most two, and larger ones separately) / **ambiguous
+  without it**;
+- **nothing claimed**: no effect named (for data without an effect, the right answer; a
+  parameter change named there is counted apart).
+
+and the goals: named wrong <= 5 %; named right or ambiguous with the truth in a set of at most
+two >= 90 %; claims on data without an effect <= 5 %.
+
+    python benchmarks/diagnosis_robustness.py --seeds 10              # both models (long)
+    python benchmarks/diagnosis_robustness.py --model jet --seeds 5
+    python benchmarks/diagnosis_robustness.py --cache /tmp/robust      # keep the tables and the results
+    python benchmarks/diagnosis_robustness.py --cache /tmp/robust --rescore   # re-read the results only
+
+With ``--cache DIR`` each table is written once (DIR/tables) and each diagnosis's evidence is
+kept (DIR/results.jsonl), so that the confusion matrix can be recomputed (``--rescore``) without
+running anything again.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import sys
+import time
+from collections import Counter, defaultdict
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+from reference import gas as ref_gas  # noqa: E402
+from reference import jet as ref_jet  # noqa: E402
+from reference import tables as ref_tables  # noqa: E402
+
+from jetcore.data import Measurements  # noqa: E402
+from jetcore.diagnose import diagnose  # noqa: E402
+from jetcore.models import registry  # noqa: E402
+
+GAS_TIMES_MS = tuple(np.round(np.arange(1.0, 6.0 + 1e-9, 0.05), 10))
+JET_TIMES_MS = tuple(np.round(np.arange(0.5, 25.0 + 1e-9, 0.5), 10))
+
+# jetcore parameter -> reference field (a dotted path into GasParams / JetParams) and the factor
+# from jetcore's value to the reference's.
+GAS_MAP = {
+    "zeta": ("zeta", 1.0), "g3": ("g3", 1.0), "g4": ("g4", 1.0), "xi": ("xi", 1.0), "g5": ("g5", 1.0),
+    "a_fo_m2": ("a_fo_mm2", 1e6), "omega_n_rad_s": ("f_n_Hz", 1.0 / (2.0 * math.pi)),
+    "release_i0sq_a2": ("release_a_A2", 1.0), "release_i0sq_per_bar_a2": ("release_b_A2_per_bar", 1.0),
+    "theta_plus": ("plus.theta", 1.0), "g1_plus": ("plus.g1", 1.0), "g2_plus": ("plus.g2", 1.0),
+    "i_g": ("i_g_A", 13.0 / 5.40),
+}
+GAS_FITTED_MINUS = ("g2_minus", "theta_minus", "l2_minus")  # set through eqs. 18-21 (scaled)
+GAS_FIXED = ("g5", "release_i0sq_a2", "release_i0sq_per_bar_a2", "theta_plus")
+JET_MAP = {
+    "coil_resistance_ohm": "R_ohm", "coil_inductance_H": "L_H", "force_constant_N_A": "Bl_N_per_A",
+    "coil_mass_kg": "m_c_kg", "piston_mass_kg": "m_p_kg", "tip_stiffness_N_m": "K_p_N_per_m",
+    "coil_damping_N_s_m": "D_C_Ns_per_m", "piston_damping_N_s_m": "D_P_Ns_per_m", "preload_force_N": "F_P_N",
+    "coulomb_pressure_coeff_m2": "C_CFF_m2", "breakaway_ratio": "C_BF", "stribeck_coeff_s_m": "C_TA_s_per_m",
+    "viscous_friction_N_s_m": "C_VF_Ns_per_m", "bulk_modulus_Pa": "B_af_Pa", "orifice_radius_m": "orifice_radius_m",
+    "piston_area_m2": "A_p_m2", "fluid_length_m": "L_f_m", "density_kg_m3": "rho_kg_per_m3",
+}
+JET_FIXED = ("coil_inductance_H", "bulk_modulus_Pa", "piston_area_m2", "fluid_length_m")
+CATEGORIES = ("named right", "named wrong", "ambiguous with truth", "ambiguous with truth (3+)",
+              "ambiguous without truth", "parameter change", "nothing claimed")
+
+
+def _set(params, path: str, value: float):
+    if "." in path:
+        branch, field = path.split(".")
+        return dataclasses.replace(params, **{branch: dataclasses.replace(getattr(params, branch), **{field: value})})
+    return dataclasses.replace(params, **{path: value})
+
+
+def _get(params, path: str) -> float:
+    obj = params
+    for part in path.split("."):
+        obj = getattr(obj, part)
+    return float(obj)
+
+
+def truth_case(model: str, effect, seed: int, spread: float, size_range) -> dict:
+    """The hidden truth of one case: base deviations (jetcore names, relative), effect and size."""
+    rng = np.random.default_rng([seed, hash(model) % 2**31, hash(str(effect)) % 2**31])
+    kind = registry.kind(model)
+    names = [p.name for p in kind.default_free()] + list(GAS_FIXED if model == "gas_injector" else JET_FIXED)
+    if model == "gas_injector":  # zero defaults (g1-, l1-, ...) stay zero: a relative change of 0 is 0
+        names = [n for n in names if n in GAS_MAP or n in GAS_FITTED_MINUS]
+    rel = {n: float(rng.uniform(-spread, spread)) for n in dict.fromkeys(names)}
+    out = {"model": model, "seed": seed, "base": rel, "effect": effect, "effect_params": {}}
+    if effect is not None:
+        e = kind.effect(effect)
+        for p in e.params:
+            size = p.scale * math.exp(rng.uniform(math.log(size_range[0]), math.log(size_range[1])))
+            sides = [s for s in (1.0, -1.0) if p.lower <= p.null + s * size <= p.upper]
+            side = sides[int(rng.integers(len(sides)))]
+            out["effect_params"][p.name] = p.null + side * size
+    return out
+
+
+def reference_params(case: dict):
+    """The reference model's parameters of a case."""
+    if case["model"] == "gas_injector":
+        p = ref_gas.PAPER
+        g2 = p.minus.g2 * (1 + case["base"].get("g2_minus", 0.0))
+        th = p.minus.theta * (1 + case["base"].get("theta_minus", 0.0))
+        l2 = p.minus.l2 * (1 + case["base"].get("l2_minus", 0.0))
+        p = ref_gas.with_fitted_minus(p, g2, th, l2, plus="scaled")
+        for name, r in case["base"].items():
+            if name in GAS_MAP:
+                path, _ = GAS_MAP[name]
+                p = _set(p, path, _get(p, path) * (1 + r))
+        return dataclasses.replace(p, **case["effect_params"])
+    p = ref_jet.DEFAULT
+    for name, r in case["base"].items():
+        p = _set(p, JET_MAP[name], _get(p, JET_MAP[name]) * (1 + r))
+    return dataclasses.replace(p, **case["effect_params"])
+
+
+def table_for(case: dict, cache: Path | None, workers: int) -> Measurements:
+    key = f"{case['model']}_{case['effect']}_{case['seed']}.csv"
+    path = None if cache is None else cache / "tables" / key
+    if path is not None and path.exists():
+        return Measurements.from_frame(pd.read_csv(path), source=str(path))
+    params = reference_params(case)
+    if case["model"] == "gas_injector":
+        frame = ref_tables.gas_chart_table(params, pressures_bar=(8.0, 9.0, 10.0), injection_times_ms=GAS_TIMES_MS,
+                                           std_mg=0.05, seed=case["seed"], max_workers=workers)
+    else:
+        frame = ref_tables.jet_trace_table(params, times_ms=JET_TIMES_MS, std=0.02, seed=case["seed"])
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        frame.to_csv(path, index=False)
+    return Measurements.from_frame(frame, source=key)
+
+
+def evidence(d) -> dict:
+    """What the verdict rule needs, to re-score without running again."""
+    return {"verdict": d.verdict, "ranking": [{"name": r["candidate"], "kind": r["kind"],
+                                               "delta_aic": r["refit"]["delta_aic"],
+                                               "lr_p_value": r["refit"]["lr_p_value"],
+                                               "explained_share": r["refit"]["explained_share"]}
+                                              for r in d.ranking]}
+
+
+def classify(truth, verdict: dict) -> str:
+    named = verdict.get("missing_effect")
+    ambiguous = [e["name"] for e in verdict.get("ambiguous") or []]
+    changes = verdict.get("parameter_changes") or []
+    if named is not None:
+        return "named right" if named == truth else "named wrong"
+    if ambiguous:
+        if truth in ambiguous:
+            return "ambiguous with truth" if len(ambiguous) <= 2 else "ambiguous with truth (3+)"
+        return "ambiguous without truth"
+    if changes:
+        return "parameter change" if truth is None else "named wrong"
+    return "nothing claimed"
+
+
+def report(rows: list) -> None:
+    by_model = defaultdict(list)
+    for r in rows:
+        by_model[r["model"]].append(r)
+    for model, items in by_model.items():
+        print(f"\n{model}: {len(items)} cases")
+        truths = list(dict.fromkeys(str(r["effect"]) for r in items))
+        width = max(len(t) for t in truths + ["truth"])
+        head = " ".join(f"{c[:22]:>22}" for c in CATEGORIES)
+        print(f"  {'truth':<{width}} {head}   s/case")
+        total = Counter()
+        for t in truths:
+            sub = [r for r in items if str(r["effect"]) == t]
+            c = Counter(r["category"] for r in sub)
+            total.update(c if t != "None" else {})
+            secs = np.median([r["seconds"] for r in sub])
+            print(f"  {t:<{width}} " + " ".join(f"{c.get(k, 0):>22}" for k in CATEGORIES) + f"   {secs:6.1f}")
+        with_effect = [r for r in items if r["effect"] is not None]
+        none = [r for r in items if r["effect"] is None]
+        n = max(len(with_effect), 1)
+        wrong = sum(r["category"] == "named wrong" for r in with_effect)
+        good = sum(r["category"] in ("named right", "ambiguous with truth") for r in with_effect)
+        claims = sum(r["verdict"].get("missing_effect") is not None for r in none)
+        print(f"  hidden effect: named wrong {wrong}/{len(with_effect)} = {100 * wrong / n:.0f} % (goal <= 5 %); "
+              f"named right or ambiguous with the truth (<= 2) {good}/{len(with_effect)} = {100 * good / n:.0f} % "
+              f"(goal >= 90 %)")
+        if none:
+            print(f"  no effect: claims {claims}/{len(none)} = {100 * claims / len(none):.0f} % (goal <= 5 %)")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--model", choices=["gas", "jet", "both"], default="both")
+    ap.add_argument("--seeds", type=int, default=10, help="cases per truth (default 10)")
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--spread", type=float, default=0.05, help="relative spread of the base parameters (default 0.05)")
+    ap.add_argument("--min-size", type=float, default=0.25, help="smallest effect size / typical (default 1/4)")
+    ap.add_argument("--max-size", type=float, default=2.0, help="largest effect size / typical (default 2)")
+    ap.add_argument("--truths", help="comma-separated effects to hide ('none' for no effect; default: all + none)")
+    ap.add_argument("--workers", type=int, default=2, help="processes for the reference gas charts (default 2)")
+    ap.add_argument("--cache", type=Path, help="keep tables and results here")
+    ap.add_argument("--rescore", action="store_true", help="only re-read the results in --cache")
+    a = ap.parse_args()
+    results_path = None if a.cache is None else a.cache / "results.jsonl"
+    done = {}
+    if results_path is not None and results_path.exists():
+        for line in results_path.read_text().splitlines():
+            r = json.loads(line)
+            done[(r["model"], str(r["effect"]), r["seed"])] = r
+    if a.rescore:
+        rows = list(done.values())
+        for r in rows:
+            r["category"] = classify(r["effect"], r["verdict"])
+        report(rows)
+        return 0
+    models = {"gas": ["gas_injector"], "jet": ["jet_injector"], "both": ["jet_injector", "gas_injector"]}[a.model]
+    rows = []
+    for model in models:
+        kind = registry.kind(model)
+        truths = [e.name for e in kind.effects()] + [None]
+        if a.truths:
+            wanted = {t.strip() for t in a.truths.split(",")}
+            truths = [t for t in truths if (t or "none") in wanted]
+        for effect in truths:
+            for seed in range(a.first_seed, a.first_seed + a.seeds):
+                key = (model, str(effect), seed)
+                if key in done:
+                    rows.append(done[key])
+                    continue
+                case = truth_case(model, effect, seed, a.spread, (a.min_size, a.max_size))
+                data = table_for(case, a.cache, a.workers)
+                t0 = time.perf_counter()
+                d = diagnose(kind.default_model(), data)
+                row = {**case, "seconds": time.perf_counter() - t0, **evidence(d)}
+                row["category"] = classify(effect, d.verdict)
+                rows.append(row)
+                print(f"{model} {effect} seed {seed}: {row['category']}: {d.verdict['message'][:150]} "
+                      f"({row['seconds']:.1f} s)", flush=True)
+                if results_path is not None:
+                    results_path.parent.mkdir(parents=True, exist_ok=True)
+                    with results_path.open("a") as fh:
+                        fh.write(json.dumps(row, default=float) + "\n")
+    report(rows)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
