@@ -132,9 +132,10 @@ class ModelProblem:
         thetas = np.atleast_2d(np.asarray(thetas, dtype=float))
         if thetas.shape[1] != len(names):
             raise ValueError(f"{thetas.shape[1]} values per row for {len(names)} names")
-        errors: List[Optional[str]] = [None] * len(thetas)
+        rows, blend = self._interpolated(list(names), thetas)
+        errors: List[Optional[str]] = [None] * len(rows)
         models, customs = [], []
-        for k, row in enumerate(thetas):
+        for k, row in enumerate(rows):
             try:
                 models.append(self._model_at(names, row))
             except (ValueError, TypeError) as err:  # out of the model's range: this row fails
@@ -148,8 +149,34 @@ class ModelProblem:
             out[good] = pred[:, self._inverse]
             for i, e in zip(good, run_errors):
                 errors[i] = e
-        self.last_errors = errors
-        return out
+        for k, (hi, w) in blend.items():  # row k ran at 0; blend it with its run at the floor
+            out[k] = (1.0 - w) * out[k] + w * out[hi]
+            errors[k] = errors[k] or errors[hi]
+        self.last_errors = errors[: len(thetas)]
+        return out[: len(thetas)]
+
+    #: Parameters whose model gets stiff near their null value 0 (a time constant: the explicit
+    #: integrator must resolve it): name -> floor. Between 0 and the floor, predictions are
+    #: interpolated linearly between the model at 0 and at the floor (an effect is linear in a
+    #: small time constant; docs/numerics.md), so a fit probing tiny values does not stall.
+    stiff_floors: Mapping[str, float] = {}
+
+    def _interpolated(self, names: list, thetas: np.ndarray):
+        """The rows to run: ``thetas``, where a parameter strictly between 0 and its stiff floor is
+        set to 0, then that row at the floor; and {row: (its row at the floor, weight)}."""
+        rows, blend = [t.copy() for t in thetas], {}
+        for name, floor in self.stiff_floors.items():
+            if name not in names:
+                continue
+            j = names.index(name)
+            for k in range(len(thetas)):
+                v = thetas[k, j]
+                if 0.0 < v < floor and k not in blend:
+                    hi = thetas[k].copy()
+                    rows[k][j], hi[j] = 0.0, floor
+                    blend[k] = (len(rows), v / floor)
+                    rows.append(hi)
+        return np.array(rows), blend
 
     def first_error(self) -> Optional[str]:
         """The first error message of the last :meth:`predict` call, if any row failed."""

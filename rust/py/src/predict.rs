@@ -8,7 +8,7 @@ use jetcore_core::models::gas::predict::{predict_grid as gas_grid, GasGroup, Gas
 use jetcore_core::models::jet::predict::{predict_grid as jet_grid, JetExperiment, JetQuantity};
 use jetcore_core::models::jet::shot::default_atol;
 use jetcore_core::models::jet::SharedExtra;
-use jetcore_core::SolveError;
+use jetcore_core::{Options, SolveError};
 use numpy::{PyArray2, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -84,7 +84,9 @@ fn gas_predict<'py>(
     }
     custom_rows(&custom, param_sets.len())?;
     let extras = crate::gas::RunExtras { closing, ..crate::gas::RunExtras::default() };
-    let cfg = crate::gas::run_config(integrator, rtol, atol, dt_ms, extras)?;
+    let mut cfg = crate::gas::run_config(integrator, rtol, atol, dt_ms, extras)?;
+    // A pulse inside a fit is capped like a shot (jetcore_core::solver::PREDICTION_MAX_ADAPTIVE_STEPS).
+    cfg.options.max_steps = Options::for_prediction(cfg.method).max_steps;
     let mut specs = Vec::with_capacity(param_sets.len());
     for (i, (p, e)) in param_sets.iter().zip(&effects).enumerate() {
         let params = crate::gas::params_from(form, Some(p))?;

@@ -26,6 +26,10 @@ class GasProblem(ModelProblem):
     ``pressure_bar``, ``injection_time_ms`` and ``time_ms`` (NaN for chart points)."""
 
     kind = "gas_injector"
+    #: The eddy-current lag and the current decay are time constants: below 1e-3 ms (0.07 % of the
+    #: 1.46 ms time unit) their state is stiff for DOPRI5 and a chart costs up to 100x more, while
+    #: the effect itself is linear in them (0.016 mg at most on the 9 bar chart at 1e-3 ms).
+    stiff_floors = {"tau_eddy_ms": 1e-3, "tau_off_ms": 1e-3}
 
     def _build(self) -> None:
         f = self.frame

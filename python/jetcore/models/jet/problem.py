@@ -21,6 +21,9 @@ class JetProblem(ModelProblem):
     ``experiment``."""
 
     kind = "jet_injector"
+    #: The eddy-current lag of the motor force: stiff for DOPRI5 below 1e-3 ms (see
+    #: :attr:`jetcore.fit.problem.ModelProblem.stiff_floors`).
+    stiff_floors = {"tau_eddy_ms": 1e-3}
 
     def __init__(self, model, data, *, friction: str = "regularized", **kw):
         super().__init__(model, data, friction=friction_model(friction), **kw)
