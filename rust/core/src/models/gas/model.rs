@@ -509,6 +509,8 @@ impl GasInjector {
     /// Only a lagged force still rising towards F_static(I) can, and only if F_static(I) itself
     /// (which no longer grows once the supply is off) exceeds the force that lifts the needle,
     /// F_em(I0) (which no longer falls: the rail pressure only recovers while the seat is shut).
+    /// At the lagged force's peak (the `ForcePeak` event) F has reached F_static(I): that event
+    /// stops the run itself (see `apply_event`).
     fn can_stop(&self, y: &State<6>) -> bool {
         if !self.c.eddy {
             return true;
@@ -669,6 +671,7 @@ impl System<6> for GasInjector {
     }
 
     fn apply_event(&mut self, k: usize, t: f64, y: &mut State<6>, ctx: &EventCtx) -> EventOutcome {
+        let peaked = self.slots[k] == Slot::ForcePeak;
         let label = match self.slots[k] {
             Slot::Branch => {
                 let label = match self.branch {
@@ -689,7 +692,10 @@ impl System<6> for GasInjector {
         };
         self.refresh_slots();
         // After the pulse, resting on the seat with nothing left to lift it: the injection is over.
-        if self.closed_for_good(y) {
+        // At the force peak (only watched then) the lagged force has stopped rising: F = F_static(I)
+        // at the crossing, so `can_stop` holds there (its root lies on the pre-crossing side,
+        // where F still falls short of F_static(I) by the event tolerance).
+        if peaked || self.closed_for_good(y) {
             EventOutcome::stop(label)
         } else {
             EventOutcome::go(label)
