@@ -113,11 +113,13 @@ pub enum Closing {
     /// closing 5.0e-3 mg (both first order; the bounce zone is ~0.1 mg off either way).
     #[default]
     Auto,
-    /// In closed form ([`super::closing`]) wherever the model's closing phase is linear with
-    /// constant coefficients (for the gas injector: no `eddy_current_lag`, `current_decay`,
-    /// `rail_pressure_drop` or user-defined terms), whatever the integrator of the opening phase;
-    /// numerically elsewhere. The closed form is exact, and its rest rule is the exact one
-    /// (rebound slower than `REST_SPEED`): a fixed-step method's rest rule does not apply there.
+    /// In closed form ([`super::closing`]) wherever the model's closing phase is linear (for the
+    /// gas injector: a constant force, or the decaying coil force of `eddy_current_lag` and
+    /// `current_decay`, alone or together; not with `rail_pressure_drop`, user-defined terms, or
+    /// `gap_dependent_force` together with a decaying force), whatever the integrator of the
+    /// opening phase; numerically elsewhere (the module docs of [`super::closing`] list the
+    /// cases). The closed form is exact, and its rest rule is the exact one (rebound slower than
+    /// `REST_SPEED`): a fixed-step method's rest rule does not apply there.
     Analytic,
     /// Integrated with the run's method, like the opening phase.
     Numerical,

@@ -4,7 +4,8 @@
 //! - [`effects`]: the optional mechanisms of docs/effects.md (all off by default);
 //! - [`extra`]: the slot for user-defined terms (needle force, coil voltage, flow-area factor);
 //! - [`model`]: the dimensionless hybrid system (eqs. 10, 12, 13, 16, closed-seat hold);
-//! - [`closing`]: the closing phase (after the pulse) in closed form, where it is linear;
+//! - [`closing`]: the closing phase (after the pulse) in closed form, where it is linear (a
+//!   constant or a decaying coil force);
 //! - [`si`]: the same base model in SI, to check the nondimensionalisation;
 //! - [`output`]: trajectories, event log, the recording observer;
 //! - [`chart`]: one injection, injected mass, the chart (opening once, closing phases in

@@ -83,16 +83,18 @@ enum Slot {
     ForcePeak,
 }
 
-/// The needle law of the closing phase where it is linear with constant coefficients, for the
-/// closed form of [`super::closing`]: in free flight with direction s,
-/// X'' + 2 zeta X' + k X = c0 - g4 s (eq. 10 with I = 0 on the "-" branch).
+/// The needle law of the closing phase where it is linear, for the closed form of
+/// [`super::closing`]: in free flight with direction s,
+/// X'' + 2 zeta X' + k X = F_em(t) - g3 P + g5 - g4 s (eq. 10 after the pulse), with F_em the
+/// constant remanent force (g1-)^2 (I = 0 on the "-" branch), or the decaying force of
+/// `eddy_current_lag` / `current_decay` ([`ClosingDrive`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct ClosingLaw {
     pub zeta: f64,
     /// k = 1 - (g1-)^2 g: the spring less the gap-dependent part of the remanent force
-    /// (`gap_dependent_force`: F_em = (g1-)^2 (1 + g X); g = 0 when off).
+    /// (`gap_dependent_force`: F_em = (g1-)^2 (1 + g X); g = 0 when off, and with a drive).
     pub k: f64,
-    /// c0 = (g1-)^2 - g3 P + g5: the applied force at X = 0, X' = 0.
+    /// c0 = (g1-)^2 - g3 P + g5: the applied force at X = 0, X' = 0 (without a drive).
     pub c0: f64,
     /// Kinetic friction (0 when friction is off).
     pub g4: f64,
@@ -100,6 +102,25 @@ pub(super) struct ClosingLaw {
     pub saturation: Option<f64>,
     /// 1 / (1 - s) (1 when off).
     pub area_gain: f64,
+    /// The coil's decaying force after the pulse (None: the constant (g1-)^2).
+    pub drive: Option<ClosingDrive>,
+}
+
+/// The coil after the pulse with `eddy_current_lag` and / or `current_decay` (docs/effects.md),
+/// for the closed form of [`super::closing`] (its `drive` module).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct ClosingDrive {
+    /// 1 / tau_e (theta units): the force on the needle is the lagged state F.
+    pub lag_rate: Option<f64>,
+    /// 1 / tau_off (theta units): the current decays, tau_off dI/dt = -I (else I = 0).
+    pub decay_rate: Option<f64>,
+    /// (g1, g2) of the "-" and "+" branches (eq. 11: F_static = (g1 + g2 I)^2).
+    pub branch: [(f64, f64); 2],
+    pub i_g: f64,
+    /// -g3 P + g5: the applied force at X = 0, X' = 0 without the coil's.
+    pub c_gas: f64,
+    /// F_em(I0) at p_set (eq. 17).
+    pub f_release: f64,
 }
 
 /// The event slots of a free flight in the closing phase (indices for `apply_event`).
@@ -108,6 +129,21 @@ pub(super) struct FlightSlots {
     pub seat: Option<usize>,
     pub lift_stop: Option<usize>,
     pub velocity_zero: Option<usize>,
+}
+
+/// Every event slot of the current mode in the closing phase (indices for `apply_event`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) struct ClosingSlots {
+    pub flight: FlightSlots,
+    /// Resting on a stop: the release.
+    pub release: Option<usize>,
+    /// Stuck: the slips upwards and downwards.
+    pub slip_up: Option<usize>,
+    pub slip_down: Option<usize>,
+    /// The branch switch (`current_decay`).
+    pub branch: Option<usize>,
+    /// The lagged force's peak (`eddy_current_lag`, resting on the seat).
+    pub force_peak: Option<usize>,
 }
 
 /// Coefficients of the right-hand side, computed once per model (no work per step beyond the
@@ -358,14 +394,19 @@ impl GasInjector {
     }
 
     /// The closing phase's needle law, when the closed form applies: after the pulse end, with
-    /// the current at zero (no `current_decay`), no lagged force (`eddy_current_lag`), a fixed
-    /// rail pressure (no `rail_pressure_drop`), no user-defined terms, and a stiffness
-    /// k = 1 - (g1-)^2 g of at least [`super::closing::K_MIN`]. `supply_droop` acts only while the
-    /// supply is on; `asymmetric_restitution` is in the impact rule; `lift_saturated_flow` only
-    /// clips the flow integrand: all three keep it linear.
+    /// a fixed rail pressure (no `rail_pressure_drop`), no user-defined terms, and a stiffness
+    /// k = 1 - (g1-)^2 g of at least [`super::closing::K_MIN`]; with `eddy_current_lag` or
+    /// `current_decay` (a decaying coil force) only without `gap_dependent_force` (which would
+    /// make the stiffness time-varying). `supply_droop` acts only while the supply is on;
+    /// `asymmetric_restitution` is in the impact rule; `lift_saturated_flow` only clips the flow
+    /// integrand: all three keep it linear.
     pub(super) fn closing_law(&self) -> Option<ClosingLaw> {
         let c = &self.c;
-        if self.supply_on || self.extra.is_some() || c.rail || c.eddy || c.decay || self.branch != Magnetization::Minus {
+        if self.supply_on || self.extra.is_some() || c.rail {
+            return None;
+        }
+        let driven = c.eddy || c.decay;
+        if (driven && c.gap != 0.0) || (!driven && self.branch != Magnetization::Minus) {
             return None;
         }
         let remanent = sq(c.branch[Magnetization::Minus as usize].g1);
@@ -373,6 +414,14 @@ impl GasInjector {
         if !(k >= super::closing::K_MIN) {
             return None;
         }
+        let drive = driven.then(|| ClosingDrive {
+            lag_rate: c.eddy.then_some(c.inv_tau_eddy),
+            decay_rate: c.decay.then_some(c.inv_tau_off),
+            branch: [(c.branch[0].g1, c.branch[0].g2), (c.branch[1].g1, c.branch[1].g2)],
+            i_g: c.i_g,
+            c_gas: -c.g3p + c.g5,
+            f_release: c.f_release,
+        });
         Some(ClosingLaw {
             zeta: self.params.zeta,
             k,
@@ -380,12 +429,18 @@ impl GasInjector {
             g4: if self.contact.cfg.friction { c.g4 } else { 0.0 },
             saturation: if c.saturating { Some(1.0 / c.area_gain) } else { None },
             area_gain: if c.saturating { c.area_gain } else { 1.0 },
+            drive,
         })
     }
 
     /// The discrete motion of the needle (free with a direction, resting on a stop, stuck).
     pub(super) fn motion(&self) -> Motion {
         self.contact.motion
+    }
+
+    /// The magnetization branch now.
+    pub(super) fn branch(&self) -> Magnetization {
+        self.branch
     }
 
     /// The slots a free flight watches now (a stop just left by a rebound is not watched, see
@@ -397,6 +452,30 @@ impl GasInjector {
                 Slot::Seat => out.seat = Some(k),
                 Slot::LiftStop => out.lift_stop = Some(k),
                 Slot::VelocityZero(_) => out.velocity_zero = Some(k),
+                _ => {}
+            }
+        }
+        out
+    }
+
+    /// The branch-switch slot, when it is watched.
+    pub(super) fn branch_slot(&self) -> Option<usize> {
+        self.slots[..self.n_slots].iter().position(|s| *s == Slot::Branch)
+    }
+
+    /// Every slot the current mode watches (see [`ClosingSlots`]).
+    pub(super) fn closing_slots(&self) -> ClosingSlots {
+        let mut out = ClosingSlots { flight: self.flight_slots(), ..ClosingSlots::default() };
+        for (k, slot) in self.slots[..self.n_slots].iter().enumerate() {
+            match slot {
+                Slot::ContactForces => match self.contact.kind(self.contact_index[k]) {
+                    ContactEvent::Release(_) => out.release = Some(k),
+                    ContactEvent::Slip(1) => out.slip_up = Some(k),
+                    ContactEvent::Slip(_) => out.slip_down = Some(k),
+                    _ => {}
+                },
+                Slot::Branch => out.branch = Some(k),
+                Slot::ForcePeak => out.force_peak = Some(k),
                 _ => {}
             }
         }

@@ -483,23 +483,33 @@ fn euler_at_the_paper_step_against_dopri5() {
 
 /// The closed-form closing phase against the numerical path at a tight tolerance, on the paper
 /// set with and without the effects that keep the closing phase linear, and with a remanent force
-/// (g1- > 0, so gap_dependent_force changes the stiffness) and an overdamped needle. The
+/// (g1- > 0, so gap_dependent_force changes the stiffness) and an overdamped needle; and with the
+/// decaying coil forces of eddy_current_lag and current_decay, alone and together. The
 /// reference is DOPRI5 at rtol 1e-12 with event times located to 1e-15 of the run (at the
 /// default 1e-12 its own event-location error is ~1e-9 mg). `lift_saturated_flow`'s clip puts a
 /// kink into the flow integrand that DOPRI5 does not locate (and a plateau, where a bounce's
 /// apex barely exceeds 1 - s, that a step can jump): there the reference is good to a few 1e-9 mg
 /// only (5e-9 here; it converges to the closed form as its tolerance falls), and the closed
-/// form's saturated integral is checked against quadrature in `closing.rs`.
+/// form's saturated integral is checked against quadrature in `closing/flow.rs`.
 #[test]
 fn closed_form_closing_agrees_with_the_numerical_path() {
     let ts = pulses(1.0, 6.0, 0.25);
     let remanent = DimensionlessParams { minus: BranchGroups { g1: 0.5, ..DimensionlessParams::paper().minus }, ..DimensionlessParams::paper() };
+    let eddy = GasEffects { tau_eddy_ms: 0.15, ..GasEffects::none() };
+    let decay = GasEffects { tau_off_ms: 0.15, ..GasEffects::none() };
+    let both = GasEffects { tau_eddy_ms: 0.15, tau_off_ms: 0.4, ..GasEffects::none() };
     let cases: Vec<(&str, DimensionlessParams, GasEffects, f64)> = vec![
         ("paper", DimensionlessParams::paper(), GasEffects::none(), 1e-10),
         ("gap+asym+droop", remanent, GasEffects { gap_force_gain: 0.8, xi_seat_delta: 0.2, source_resistance_ohm: 1.0, ..GasEffects::none() }, 1e-10),
         ("frictionless", DimensionlessParams { g4: 0.0, ..DimensionlessParams::paper() }, GasEffects::none(), 1e-10),
         ("overdamped", DimensionlessParams { zeta: 1.5, ..DimensionlessParams::paper() }, GasEffects::none(), 1e-10),
         ("saturation", DimensionlessParams::paper(), GasEffects { lift_saturation: 0.3, ..GasEffects::none() }, 2e-8),
+        ("eddy", DimensionlessParams::paper(), eddy, 1e-9),
+        ("eddy, remanent, overdamped", DimensionlessParams { zeta: 1.5, ..remanent }, GasEffects { tau_eddy_ms: 0.6, ..GasEffects::none() }, 1e-9),
+        ("decay", DimensionlessParams::paper(), decay, 1e-9),
+        ("decay, remanent, frictionless", DimensionlessParams { g4: 0.0, ..remanent }, GasEffects { tau_off_ms: 0.5, ..GasEffects::none() }, 1e-9),
+        ("eddy+decay", DimensionlessParams::paper(), both, 1e-9),
+        ("eddy+decay, remanent, asym", remanent, GasEffects { xi_seat_delta: 0.1, ..both }, 1e-9),
     ];
     for (name, d, e, tol) in cases {
         let m = GasInjector::new(&d, &e, P9).unwrap();
@@ -514,17 +524,26 @@ fn closed_form_closing_agrees_with_the_numerical_path() {
     }
 }
 
-/// The effects that make the closing phase nonlinear (or time-varying) keep it numerical:
-/// "analytic" falls back to the integrator, bit for bit.
+/// The closing phases the closed form does not take stay numerical: "analytic" falls back to
+/// the integrator, bit for bit (rail_pressure_drop; gap_dependent_force with a decaying coil
+/// force; a forcing rate at a decay rate of an overdamped needle; tau_off = tau_e; a stiffness
+/// below K_MIN).
 #[test]
 fn nonlinear_closing_phases_stay_numerical() {
     let ts = [1.5, 2.5, 5.0];
-    for e in [
-        GasEffects { tau_eddy_ms: 0.2, ..GasEffects::none() },
-        GasEffects { tau_off_ms: 0.3, ..GasEffects::none() },
-        GasEffects { rail_compliance: 0.05, ..GasEffects::none() },
+    let paper = DimensionlessParams::paper();
+    // zeta = 1.5: D(r) = r^2 - 3 r + 1 = 0 at r = 2.618 (tau = 1 / (2.618 omega_n)).
+    let overdamped = DimensionlessParams { zeta: 1.5, ..paper };
+    let tau_resonant = 1.0 / ((1.5 + 1.25f64.sqrt()) * 1e-3 * paper.scales.omega_n);
+    for (d, e) in [
+        (paper, GasEffects { rail_compliance: 0.05, ..GasEffects::none() }),
+        (paper, GasEffects { rail_compliance: 0.05, tau_eddy_ms: 0.2, ..GasEffects::none() }),
+        (paper, GasEffects { gap_force_gain: 0.5, tau_eddy_ms: 0.2, ..GasEffects::none() }),
+        (paper, GasEffects { gap_force_gain: 0.5, tau_off_ms: 0.2, ..GasEffects::none() }),
+        (overdamped, GasEffects { tau_eddy_ms: tau_resonant, ..GasEffects::none() }),
+        (paper, GasEffects { tau_eddy_ms: 0.2, tau_off_ms: 0.2, ..GasEffects::none() }),
     ] {
-        let m = GasInjector::new(&DimensionlessParams::paper(), &e, P9).unwrap();
+        let m = GasInjector::new(&d, &e, P9).unwrap();
         let a = chart(&m, &ts, &RunConfig { closing: Closing::Analytic, ..RunConfig::default() }, false).unwrap();
         let b = chart(&m, &ts, &RunConfig { closing: Closing::Numerical, ..RunConfig::default() }, false).unwrap();
         assert_eq!(a, b, "{e:?}");
@@ -535,6 +554,111 @@ fn nonlinear_closing_phases_stay_numerical() {
     let a = chart(&m, &ts, &RunConfig { closing: Closing::Analytic, ..RunConfig::default() }, false);
     let b = chart(&m, &ts, &RunConfig { closing: Closing::Numerical, ..RunConfig::default() }, false);
     assert_eq!(format!("{a:?}"), format!("{b:?}"));
+}
+
+/// eddy_current_lag and current_decay take the closed form: it differs from the numerical closing
+/// by the latter's own error (at the default tolerance), and is the same in parallel and serial.
+#[test]
+fn decaying_coil_forces_take_the_closed_form() {
+    let ts = pulses(1.0, 6.0, 0.05);
+    for e in [
+        GasEffects { tau_eddy_ms: 0.15, ..GasEffects::none() },
+        GasEffects { tau_off_ms: 0.15, ..GasEffects::none() },
+        GasEffects { tau_eddy_ms: 0.15, tau_off_ms: 0.4, ..GasEffects::none() },
+    ] {
+        let m = GasInjector::new(&DimensionlessParams::paper(), &e, P9).unwrap();
+        let cfg = RunConfig { closing: Closing::Analytic, ..RunConfig::default() };
+        let a = chart(&m, &ts, &cfg, false).unwrap();
+        let b = chart(&m, &ts, &RunConfig { closing: Closing::Numerical, ..RunConfig::default() }, false).unwrap();
+        assert_ne!(a, b, "{e:?}");
+        let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        assert!(worst < 1e-5, "{e:?}: {worst}");
+        assert_eq!(a, chart(&m, &ts, &cfg, true).unwrap(), "{e:?}: parallel");
+        assert_eq!(a, chart(&m, &ts, &RunConfig::default(), true).unwrap(), "{e:?}: auto");
+    }
+}
+
+/// Both closings of one pulse at the tight reference tolerance (as in
+/// `closed_form_closing_agrees_with_the_numerical_path`).
+fn both_closings(m: &GasInjector, pulse_ms: f64) -> (Injection, Injection) {
+    let mut cfg = RunConfig::with_method(Method::Dopri5 { rtol: 1e-12, atol: 1e-12 });
+    cfg.options.event_tol = 1e-15;
+    let exact = simulate(m, pulse_ms, &[], &RunConfig { closing: Closing::Analytic, ..cfg }).unwrap();
+    let numerical = simulate(m, pulse_ms, &[], &RunConfig { closing: Closing::Numerical, ..cfg }).unwrap();
+    (exact, numerical)
+}
+
+/// The events after the pulse end: (label, time [ms]).
+fn closing_events(inj: &Injection) -> Vec<(&'static str, f64)> {
+    let k = inj.events.iter().position(|e| e.label == "pulse_end").unwrap();
+    inj.events[k..].iter().map(|e| (e.label, e.t_s * 1e3)).collect()
+}
+
+fn assert_same_events(what: &str, a: &Injection, b: &Injection, tol_ms: f64) {
+    let (ea, eb) = (closing_events(a), closing_events(b));
+    assert_eq!(ea.iter().map(|e| e.0).collect::<Vec<_>>(), eb.iter().map(|e| e.0).collect::<Vec<_>>(), "{what}");
+    for (x, y) in ea.iter().zip(&eb) {
+        assert!((x.1 - y.1).abs() < tol_ms, "{what}: {} at {} vs {} ms", x.0, x.1, y.1);
+    }
+}
+
+/// A pulse too short to open the needle, with eddy_current_lag and current_decay at 12 bar and
+/// a strong gas force (g3 P - g5 + g4 > F_em(I0)): after the pulse the decaying current still
+/// holds F_static(I) above F_em(I0) while the lagged force rises towards it, so the run goes on
+/// on the seat (`can_stop`); the lagged force peaks where it meets the falling F_static(I), and
+/// the run ends there (`ForcePeak`). Earlier the numerical path missed that stop by its event
+/// tolerance (on the pre-crossing side F < F_static(I)) and ran on to the branch switch. A
+/// slightly longer pulse lifts the needle off the seat after the pulse end (the lagged force
+/// crosses the release margin): release, branch switch in flight, stick and slip, in closed form.
+#[test]
+fn the_lagged_force_peak_ends_the_run_and_a_late_lift_off_is_taken() {
+    let d = DimensionlessParams { g3: 1.6, g4: 2.5, ..DimensionlessParams::paper() };
+    let e = GasEffects { tau_eddy_ms: 0.5, tau_off_ms: 0.5, ..GasEffects::none() };
+    let m = GasInjector::new(&d, &e, 12.0 * BAR).unwrap();
+    for pulse in [1.5, 1.6] {
+        let (exact, numerical) = both_closings(&m, pulse);
+        assert_eq!(closing_events(&exact).iter().map(|e| e.0).collect::<Vec<_>>(), ["pulse_end", "force_peak"], "{pulse}");
+        assert_same_events(&format!("{pulse} ms"), &exact, &numerical, 1e-9);
+        assert_eq!((exact.mass_mg, exact.opened), (0.0, false));
+        // Both end the run at the peak.
+        assert!((exact.end_s - numerical.end_s).abs() < 1e-12, "{pulse}: {} vs {}", exact.end_s, numerical.end_s);
+    }
+    let (exact, numerical) = both_closings(&m, 1.7);
+    let labels: Vec<_> = closing_events(&exact).iter().map(|e| e.0).collect();
+    assert_eq!(&labels[..4], &["pulse_end", "release_seat", "branch_minus", "stick"], "{labels:?}");
+    assert!(labels.contains(&"slip"));
+    assert_same_events("1.7 ms", &exact, &numerical, 1e-9);
+    assert!(exact.mass_mg > 0.0 && (exact.mass_mg - numerical.mass_mg).abs() < 1e-9, "{} vs {}", exact.mass_mg, numerical.mass_mg);
+}
+
+/// current_decay: the branch switches from "+" to "-" where the decaying current falls through
+/// I_g, tau_off ln(i(pulse end) / i_g) after the pulse end, in flight or on the lift stop; the
+/// closed form takes it as a time event and agrees with the numerical path.
+#[test]
+fn the_branch_switch_of_a_decaying_current() {
+    let tau_off_ms = 0.15;
+    let m = GasInjector::new(&DimensionlessParams::paper(), &GasEffects { tau_off_ms, ..GasEffects::none() }, P9).unwrap();
+    let i_g_a = m.params().i_g * m.params().current_scale();
+    for (pulse, before) in [(2.2, "pulse_end"), (5.0, "pulse_end")] {
+        let (exact, numerical) = both_closings(&m, pulse);
+        let k = exact.events.iter().position(|e| e.label == "pulse_end").unwrap();
+        let j = exact.trajectory.t_s.iter().rposition(|&t| t == exact.events[k].t_s).unwrap();
+        let i_end = exact.trajectory.current_a[j];
+        assert!(i_end > i_g_a, "{pulse}: on the '+' branch at the pulse end ({i_end} A)");
+        let t_switch = pulse + tau_off_ms * (i_end / i_g_a).ln();
+        let sw = exact.events.iter().find(|e| e.label == "branch_minus").unwrap();
+        assert!((sw.t_s * 1e3 - t_switch).abs() < 1e-12, "{pulse}: {} vs {t_switch} ms", sw.t_s * 1e3);
+        assert_eq!(exact.events[k].label, before);
+        assert_same_events(&format!("{pulse} ms"), &exact, &numerical, 1e-9);
+        assert!((exact.mass_mg - numerical.mass_mg).abs() < 1e-9, "{pulse}: {} vs {}", exact.mass_mg, numerical.mass_mg);
+    }
+    // At 2.2 ms the switch comes in flight (its velocities are not zero), at 5 ms on the lift stop.
+    let (exact, _) = both_closings(&m, 2.2);
+    let sw = exact.events.iter().find(|e| e.label == "branch_minus").unwrap();
+    assert!(sw.velocity_before_m_s != 0.0 && sw.velocity_before_m_s == sw.velocity_after_m_s);
+    let (exact, _) = both_closings(&m, 5.0);
+    let sw = exact.events.iter().find(|e| e.label == "branch_minus").unwrap();
+    assert_eq!((sw.lift_before, sw.velocity_before_m_s), (1.0, 0.0));
 }
 
 /// "auto" is the closed form for DOPRI5 and RK4 and the numerical closing for Euler.

@@ -15,7 +15,8 @@ pub struct Point {
     pub v: f64,
 }
 
-/// What the flow over a flight and its report need of a flight ([`Flight`]).
+/// What the flow over a flight and its report need, for a flight under a constant force
+/// ([`Flight`]) and under a decaying one ([`super::forced::ForcedFlight`]).
 pub(super) trait FlightPath {
     /// X and X' at local time `t`.
     fn at(&self, t: f64) -> Point;

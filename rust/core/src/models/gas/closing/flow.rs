@@ -103,7 +103,7 @@ mod tests {
     #[test]
     fn saturated_flow_of_a_flight_is_its_clipped_integral() {
         let sat = 0.3;
-        let law = ClosingLaw { zeta: 0.05, k: 1.0, c0: -12.075, g4: 1.7, saturation: Some(1.0 - sat), area_gain: 1.0 / (1.0 - sat) };
+        let law = ClosingLaw { zeta: 0.05, k: 1.0, c0: -12.075, g4: 1.7, saturation: Some(1.0 - sat), area_gain: 1.0 / (1.0 - sat), drive: None };
         let fl = Flight::new(Oscillator::new(law.zeta, law.k), law.c0 + law.g4, 1.0, 0.0);
         let slots = FlightSlots { seat: Some(0), lift_stop: Some(1), velocity_zero: Some(2) };
         let mut pts = Vec::new();

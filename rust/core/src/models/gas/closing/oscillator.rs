@@ -1,7 +1,10 @@
 //! The homogeneous part of the needle law in free flight, X'' + 2 zeta X' + k X = 0 (paper 001,
 //! eq. 10 with the forcing moved to the particular solution; module docs of [`super`]): its
-//! basis p = e^(-zeta t) C(t), q = e^(-zeta t) S(t) in the three damping cases and the reach of a
-//! flight's Taylor series.
+//! basis p = e^(-zeta t) C(t), q = e^(-zeta t) S(t) in the three damping cases, the reach of a
+//! flight's Taylor series, and the zeros of a homogeneous solution alpha p + beta q in closed
+//! form.
+
+use std::f64::consts::PI;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) enum Damping {
@@ -20,8 +23,17 @@ pub struct Oscillator {
     pub(super) zeta: f64,
     pub(super) k: f64,
     pub(super) damping: Damping,
-    /// Where a flight's Taylor series holds: SERIES_REACH / R, R the largest |root|.
+    /// The largest |root| R of r^2 + 2 zeta r + k.
+    reach: f64,
+    /// Where a flight's Taylor series holds: SERIES_REACH / R.
     pub(super) t_series: f64,
+}
+
+/// A homogeneous solution alpha p + beta q in the basis of an [`Oscillator`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct Hom {
+    pub alpha: f64,
+    pub beta: f64,
 }
 
 impl Oscillator {
@@ -39,7 +51,12 @@ impl Oscillator {
             Damping::Under { .. } | Damping::Critical => k.sqrt(),
             Damping::Over { fast, .. } => -fast,
         };
-        Oscillator { zeta, k, damping, t_series: SERIES_REACH / reach }
+        Oscillator { zeta, k, damping, reach, t_series: SERIES_REACH / reach }
+    }
+
+    /// The largest |root| of r^2 + 2 zeta r + k (the fastest rate of a flight).
+    pub(super) fn reach(&self) -> f64 {
+        self.reach
     }
 
 
@@ -65,6 +82,49 @@ impl Oscillator {
                     let (a, b) = ((slow * t).exp(), (fast * t).exp());
                     (0.5 * (a + b), 0.5 * (a - b) / mu)
                 }
+            }
+        }
+    }
+
+    /// (D + r) h in the basis, D = d/dt: from p' = (zeta^2 - k) q - zeta p and q' = p - zeta q,
+    /// (D + r)(alpha p + beta q) = ((r - zeta) alpha + beta) p + ((zeta^2 - k) alpha + (r - zeta) beta) q.
+    #[inline]
+    pub(super) fn apply(&self, r: f64, h: Hom) -> Hom {
+        let (z, lam) = (self.zeta, self.zeta * self.zeta - self.k);
+        Hom { alpha: (r - z) * h.alpha + h.beta, beta: lam * h.alpha + (r - z) * h.beta }
+    }
+
+    /// The first zero of alpha p + beta q strictly after `t_from` >= 0 (None: there is none).
+    ///
+    /// alpha p + beta q = e^(-zeta t) (alpha C(t) + beta S(t)), so: tan(wt) = -alpha w / beta,
+    /// zeros pi / w apart (under); t = -alpha / beta (critical); tanh(mu t) = -alpha mu / beta,
+    /// at most one (over).
+    pub(super) fn zero_after(&self, h: Hom, t_from: f64) -> Option<f64> {
+        let (a, b) = (h.alpha, h.beta);
+        if a == 0.0 && b == 0.0 {
+            return None;
+        }
+        match self.damping {
+            Damping::Under { omega } => {
+                let mut theta = if b == 0.0 { 0.5 * PI } else { (-a * omega / b).atan() };
+                if theta <= 0.0 {
+                    theta += PI;
+                }
+                let n = ((omega * t_from - theta) / PI).ceil().max(0.0);
+                let mut t = (theta + n * PI) / omega;
+                if t <= t_from {
+                    t = (theta + (n + 1.0) * PI) / omega;
+                }
+                Some(t)
+            }
+            Damping::Critical => {
+                let t = -a / b;
+                (t > t_from && t.is_finite()).then_some(t)
+            }
+            Damping::Over { mu, .. } => {
+                let r = -a * mu / b;
+                let t = if r > 0.0 && r < 1.0 { r.atanh() / mu } else { return None };
+                (t > t_from).then_some(t)
             }
         }
     }
