@@ -1,7 +1,7 @@
-"""The gas injector's closing phase in closed form (paper 001, eq. 10 after the pulse, with I = 0:
-a linear ODE with constant coefficients between events; rust/core/src/models/gas/closing.rs)
-against the numerical path, over random parameter sets and pulse lengths (hypothesis), and the
-``closing`` option of the bindings.
+"""The gas injector's closing phase in closed form (paper 001, eq. 10 after the pulse: a linear ODE
+between events, with a constant force, or with the decaying coil force of eddy_current_lag and
+current_decay; rust/core/src/models/gas/closing.rs) against the numerical path, over random
+parameter sets and pulse lengths (hypothesis), and the ``closing`` option of the bindings.
 
 The reference is the numerical closing phase at a tight tolerance: DOPRI5 rtol 1e-12 with event
 times located to 1e-15 of the run (at the default event tolerance, 1e-12, the reference's own
@@ -16,6 +16,13 @@ exactly (checked against quadrature in the Rust tests); the reference only conve
 tolerance falls (a grazing apex: 1.2e-7 mg off at rtol 1e-12, 1.2e-10 at 1e-13). Saturated sets
 therefore use rtol 1e-14 and a bound of 5e-8 mg (worst seen over ~1800 random saturated sets:
 9.3e-9 mg; typically below 1e-9).
+
+With a decaying coil force (tau_eddy_ms, tau_off_ms in [1e-3, 1] ms, alone and together) the
+closed form solves the forced flights and finds every event on them exactly. Worst seen over
+36000 random pulses (12000 sets, each effect alone and both): 5.6e-10 mg, except for 2 pulses
+(5.0e-9, 3.4e-9 mg) whose slow last rebounds at a stop DOPRI5 resolves only at a tighter
+tolerance (6e-10 and 3e-12 mg off at rtol 1e-14): where the rtol 1e-12 reference misses by more
+than 1e-9 mg, it is rerun at rtol 1e-14 and must agree to 1e-9 mg there.
 """
 
 import numpy as np
@@ -94,11 +101,59 @@ def test_auto_is_the_closed_form_except_for_euler():
     assert PAPER.injected_mass_mg(2.0) == pytest.approx(PAPER.chart([2.0])[0], abs=1e-6)
 
 
+taus = st.floats(-3.0, 0.0).map(lambda e: float(10.0 ** e))       # [1e-3, 1] ms, log-uniform
+decaying_forces = st.one_of(
+    st.fixed_dictionaries({"tau_eddy_ms": taus}),
+    st.fixed_dictionaries({"tau_off_ms": taus}),
+    st.fixed_dictionaries({"tau_eddy_ms": taus, "tau_off_ms": taus}),
+)
+other_effects = st.fixed_dictionaries({}, optional={
+    "xi_seat_delta": st.floats(-0.15, 0.1),
+    "lift_saturation": st.floats(0.05, 0.6),
+    "source_resistance_ohm": st.floats(0.0, 2.0),
+})
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(params=parameter_sets, forces=decaying_forces, others=other_effects, pressure_bar=st.floats(3.0, 12.0),
+       pulses=pulse_lists)
+def test_closed_form_under_a_decaying_coil_force_agrees_with_the_numerical_path(params, forces, others,
+                                                                               pressure_bar, pulses):
+    effects = {**forces, **others}
+    saturated = effects.get("lift_saturation", 0.0) > 0.0
+    ref, tol = (TIGHTER, AGREE_SATURATED_MG) if saturated else (TIGHT, AGREE_MG)
+    exact, e1 = _chart(pulses, pressure_bar, params, effects, "analytic", **ref)
+    numerical, e2 = _chart(pulses, pressure_bar, params, effects, "numerical", **ref)
+    assert (e1 is None) == (e2 is None), (e1, e2)
+    if e1 is not None:
+        return
+    off = np.abs(exact - numerical) >= tol
+    if off.any() and not saturated:
+        # The reference's own error (module docs): it converges to the closed form.
+        tighter, _ = _chart(np.asarray(pulses)[off], pressure_bar, params, effects, "numerical", **TIGHTER)
+        assert np.all(np.abs(exact[off] - tighter) < np.abs(exact[off] - numerical[off]))
+        numerical = numerical.copy()
+        numerical[off] = tighter
+    np.testing.assert_array_less(np.abs(exact - numerical), tol)
+
+
+def test_decaying_coil_forces_take_the_closed_form():
+    ts = np.array([1.5, 2.5, 5.0])
+    for kw in ({"tau_eddy_ms": 0.15}, {"tau_off_ms": 0.15}, {"tau_eddy_ms": 0.15, "tau_off_ms": 0.4}):
+        g = PAPER.with_params(**kw)
+        exact, numerical = g.chart(ts, closing="analytic"), g.chart(ts, closing="numerical")
+        assert not np.array_equal(exact, numerical), kw
+        np.testing.assert_allclose(exact, numerical, atol=1e-6)
+        assert np.array_equal(g.chart(ts), exact), kw
+
+
 def test_nonlinear_closing_phases_fall_back_to_the_numerical_path():
     ts = np.array([1.5, 2.5, 5.0])
-    for name, value in (("tau_eddy_ms", 0.2), ("tau_off_ms", 0.3), ("rail_compliance", 0.05)):
-        g = PAPER.with_params(**{name: value})
-        assert np.array_equal(g.chart(ts, closing="analytic"), g.chart(ts, closing="numerical")), name
+    for kw in ({"rail_compliance": 0.05}, {"rail_compliance": 0.05, "tau_eddy_ms": 0.2},
+               {"gap_force_gain": 0.5, "tau_eddy_ms": 0.2}, {"gap_force_gain": 0.5, "tau_off_ms": 0.3},
+               {"tau_eddy_ms": 0.2, "tau_off_ms": 0.2}):       # tau_off = tau_e: the lag resonates
+        g = PAPER.with_params(**kw)
+        assert np.array_equal(g.chart(ts, closing="analytic"), g.chart(ts, closing="numerical")), kw
 
 
 def test_traces_through_the_closed_form_are_exact_samples():

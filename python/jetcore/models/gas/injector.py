@@ -331,8 +331,9 @@ class GasInjector:
         trajectory, dense samples at ``sample_times_ms`` (sorted), event log, injected mass.
         ``atol`` defaults to ``rtol`` (the state is O(1)); ``dt_ms`` is the fixed step of
         'euler' / 'rk4' (paper: 1/3200 ms). ``closing``: the phase after the pulse end in closed
-        form ("analytic", where it is linear), integrated ("numerical"), or "auto" (closed form for
-        dopri5 / rk4, numerical for euler); see :meth:`chart`."""
+        form ("analytic", where it is linear: also with eddy_current_lag and current_decay),
+        integrated ("numerical"), or "auto" (closed form for dopri5 / rk4, numerical for euler);
+        see :meth:`chart`."""
         kw = self._run_kw(integrator, rtol, atol, dt_ms, closing_horizon_ms, closing)
         samples = None if sample_times_ms is None else arg.times_ms("sample_times_ms", sample_times_ms, 0.0, MAX_TIME_MS)
         if event_samples is not None:
@@ -362,10 +363,15 @@ class GasInjector:
         serial).
 
         ``closing`` is how the phase after the pulse end is computed: "analytic" in closed form
-        wherever it is linear (no eddy_current_lag, current_decay, rail_pressure_drop or
-        user-defined terms; exact), "numerical" with the integrator, "auto" (default): closed form
-        for dopri5 and rk4, numerical for euler (the paper's procedure, whose first-order errors
-        in opening and closing cancel in the long-pulse zone)."""
+        wherever it is linear (exact): the base model and every effect but rail_pressure_drop,
+        eddy_current_lag and current_decay included (alone or together; their decaying coil force
+        is solved in closed form, the events on it located exactly), except gap_dependent_force
+        together with one of them; "numerical" with the integrator (also what "analytic" falls
+        back to where the closed form does not apply: rail_pressure_drop, user-defined terms,
+        gap_dependent_force with a decaying force, a time constant within 1 % of a resonance);
+        "auto" (default): closed form for dopri5 and rk4, numerical for euler (the paper's
+        procedure, whose first-order errors in opening and closing cancel in the long-pulse
+        zone)."""
         kw = self._run_kw(integrator, rtol, atol, dt_ms, closing_horizon_ms, closing)
         ts = arg.times_ms("injection_time_ms", injection_time_ms, 0.0, MAX_TIME_MS)
         return _core.gas_chart(ts, _pressure(pressure_bar), parallel=arg.flag("parallel", parallel),
