@@ -349,6 +349,8 @@ impl<'a, O: Observer<6>> Segment<'a, O> {
     fn fly_forced(&mut self, sys: &GasInjector, s: f64, coil: &Coil) -> End {
         let f = coil.forcing(self.law.g4 * s);
         match f.n {
+            // No decaying term left, but a branch switch to come (a current with g2 = 0).
+            0 => self.fly_forced_with::<1>(sys, s, coil, &f),
             1 => self.fly_forced_with::<2>(sys, s, coil, &f),
             2 => self.fly_forced_with::<3>(sys, s, coil, &f),
             _ => self.fly_forced_with::<4>(sys, s, coil, &f),
