@@ -19,7 +19,7 @@ therefore use rtol 1e-14 and a bound of 5e-8 mg (worst seen over ~1800 random sa
 
 With a decaying coil force (tau_eddy_ms, tau_off_ms in [1e-3, 1] ms, alone and together) the
 closed form solves the forced flights and finds every event on them exactly. Worst seen over
-36000 random pulses (12000 sets, each effect alone and both): 5.6e-10 mg, except for 2 pulses
+36000 random pulses (12000 sets, each effect alone and both): 5.4e-10 mg, except for 2 pulses
 (5.0e-9, 3.4e-9 mg) whose slow last rebounds at a stop DOPRI5 resolves only at a tighter
 tolerance (6e-10 and 3e-12 mg off at rtol 1e-14): where the rtol 1e-12 reference misses by more
 than 1e-9 mg, it is rerun at rtol 1e-14 and must agree to 1e-9 mg there.

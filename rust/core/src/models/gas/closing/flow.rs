@@ -29,7 +29,7 @@ impl Area {
 
 /// Split a flight's monotone intervals (consecutive `pts`) into pieces of one area law: at the
 /// crossing of X = 1 - s with `lift_saturated_flow` (at most one per monotone interval).
-#[inline]
+#[inline(always)]
 pub(super) fn for_each_piece<F: FlightPath>(fl: &F, pts: &[Point], law: &ClosingLaw, mut f: impl FnMut(Point, Point, Area)) {
     let lift = Area::Lift(law.area_gain);
     for w in pts.windows(2) {
