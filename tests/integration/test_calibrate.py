@@ -139,7 +139,7 @@ def test_full_default_set_reaches_the_noise_level(charts):
     fitted, initial = rep.fitted_model.dimensionless(), start.dimensionless()
     for key in ("g2_plus", "theta_plus"):
         assert fitted[key] != initial[key]
-    assert np.all(np.isfinite(rep.result.stderr)) and rep.result.correlation.shape == (8, 8)
+    assert np.all(np.isfinite(rep.result.stderr)) and rep.result.correlation.shape == (len(names), len(names))
 
 
 def test_train_at_9_bar_validate_at_8_and_10_at_the_noise_level():

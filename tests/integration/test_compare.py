@@ -133,15 +133,16 @@ def test_model_and_data_must_match(clean_chart):
 
 def test_default_free_sets():
     gas = [p.name for p in DEFAULT_FREE_GAS]
-    # paper 001 section 3.2: the seven calibrated groups, plus the flow area
-    assert gas == ["zeta", "g2_minus", "g3", "g4", "xi", "theta_minus", "l2_minus", "a_fo_m2"]
+    # paper 001 section 3.2: the seven calibrated groups, plus the flow area, omega_n and I_g
+    assert gas == ["zeta", "g2_minus", "g3", "g4", "xi", "theta_minus", "l2_minus", "a_fo_m2", "omega_n_rad_s", "i_g"]
     paper = GasInjector.paper()
     for p in DEFAULT_FREE_GAS:
         assert p.lower < paper.dimensionless()[p.name] < p.upper
         assert p.scale == pytest.approx(paper.dimensionless()[p.name])
     jet = [p.name for p in DEFAULT_FREE_JET]
     assert set(jet) == {"preload_force_N", "coulomb_pressure_coeff_m2", "breakaway_ratio", "stribeck_coeff_s_m",
-                        "coil_damping_N_s_m", "viscous_friction_N_s_m"}
+                        "coil_damping_N_s_m", "viscous_friction_N_s_m", "tip_stiffness_N_m",
+                        "force_constant_N_A"}
     params = JetInjector().params
     for p in DEFAULT_FREE_JET:
         assert p.lower <= params[p.name] < p.upper

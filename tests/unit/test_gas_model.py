@@ -48,7 +48,8 @@ def test_json_round_trip_and_with_params():
     h = PAPER.with_params(g2_minus=21.0)
     assert h.params["g1_plus"] == pytest.approx(2 * 3.34) and h.params["g2_plus"] == pytest.approx(2 * 2.48)
     explicit = PAPER.with_params(g2_minus=21.0, g1_plus=3.0)
-    assert explicit.params["g1_plus"] == 3.0 and explicit.params["g2_plus"] == 2.48
+    # a "+" value given in the same call replaces its followed value; the rest still follow
+    assert explicit.params["g1_plus"] == 3.0 and explicit.params["g2_plus"] == pytest.approx(2 * 2.48)
     # Another supply voltage: through the physics.
     v = PAPER.with_params(supply_voltage_v=26.0)
     assert v.params["g2_minus"] == pytest.approx(21.0) and v.params["i_g"] == pytest.approx(PAPER.params["i_g"] / 2)

@@ -1,12 +1,15 @@
-"""The candidate screen of a diagnosis (jetcore.diagnose.screen) on problems whose answer is known in closed
-form: a linear base model with an effect that is linear, mimicked, or mimicked to first order."""
+"""The candidate screen of a diagnosis (jetcore.diagnose.screen) on problems whose answer is known in
+closed form: a linear base model with an effect that is linear, mimicked, or mimicked to first order;
+and the candidates' trial sizes (jetcore.diagnose.candidates)."""
 
 import numpy as np
 import pytest
 
 from jetcore.fit.parameters import FreeParameter
 from jetcore.models.effects import Effect, EffectParam
-from jetcore.diagnose.screen import SCREEN_MULTIPLES, effect_sizes, linearise, score_test, screen
+from jetcore.diagnose.candidates import EFFECT_MULTIPLES, RELEASE_STEPS, effect_candidate, release_candidate
+from jetcore.diagnose.screen import linearise, score_test, screen, screen_all
+from jetcore.models.base import ParameterSpec
 
 X = np.linspace(-1.0, 1.0, 41)
 BASE = [FreeParameter("b0", -10.0, 10.0, 1.0), FreeParameter("b1", -10.0, 10.0, 1.0)]
@@ -38,16 +41,31 @@ class ToyProblem:
 
 
 def effect(lower=0.0, upper=10.0, scale=0.1):
-    return Effect("toy", "toy", "a toy term", "test", (EffectParam("e", "", 0.0, lower, upper, scale),))
+    return effect_candidate(Effect("toy", "toy", "a toy term", "test", (EffectParam("e", "", 0.0, lower, upper, scale),)))
 
 
-def test_effect_sizes_are_multiples_of_the_typical_size_on_the_allowed_sides():
-    one_sided = effect_sizes(EffectParam("e", "", 0.0, 0.0, 0.5, 0.1))
-    assert one_sided == pytest.approx([m * 0.1 for m in SCREEN_MULTIPLES if m * 0.1 <= 0.5])
-    two_sided = effect_sizes(EffectParam("e", "", 0.0, -0.3, 0.3, 0.1))
+def test_effect_sizes_are_multiples_of_the_typical_size_from_a_sixteenth_to_eight_on_the_allowed_sides():
+    c = effect(0.0, 0.5, 0.1)
+    one_sided = c.trial_values(c.params[0])
+    assert one_sided == pytest.approx([m * 0.1 for m in EFFECT_MULTIPLES if m * 0.1 <= 0.5])
+    assert min(EFFECT_MULTIPLES) == pytest.approx(1 / 16) and max(EFFECT_MULTIPLES) == pytest.approx(8)
+    c = effect(-0.3, 0.3, 0.1)
+    two_sided = c.trial_values(c.params[0])
     assert min(two_sided) >= -0.3 and max(two_sided) <= 0.3
     assert any(v < 0 for v in two_sided) and any(v > 0 for v in two_sided)
     assert 0.0 not in two_sided  # the null value is the base model itself
+
+
+def test_a_release_tries_relative_changes_of_its_current_value_within_its_plausible_range():
+    spec = ParameterSpec("k", "k", "N/m", 100.0, 90.0, 200.0, 100.0, "(0, inf)", "a stiffness")
+    c = release_candidate(spec, 100.0)
+    values = c.trial_values(c.params[0])
+    assert c.is_release and c.name == "release:k" and not c.params[0].one_sided
+    assert sorted(values) == pytest.approx(sorted(v for s in RELEASE_STEPS for v in (100 * (1 + s), 100 * (1 - s))
+                                                  if 90.0 <= v <= 200.0))
+    # a current value outside the plausible range widens it rather than being clipped
+    wide = release_candidate(spec, 300.0)
+    assert wide.params[0].upper == 300.0 and wide.params[0].null == 300.0
 
 
 def test_gauss_newton_of_a_linear_base_is_the_exact_least_squares_fit():
@@ -102,3 +120,12 @@ def test_the_screen_skips_sizes_where_the_model_fails_and_keeps_one_start_per_an
     sc = screen(prob, anchors, effect())
     assert all(s.values["e"] <= 0.5 for s in sc.starts)
     assert [s.anchor for s in sc.best_starts(2)] in ([0, 1], [1, 0])
+
+
+def test_screening_all_candidates_at_once_gives_each_its_own_screen():
+    prob = ToyProblem(lambda e, x: e * x ** 2, {"e": 0.2})
+    lin = linearise(prob, BASE, [0.5, -0.3])
+    a, b = effect(), effect_candidate(Effect("other", "toy", "", "test", (EffectParam("e", "", 0.0, 0.0, 10.0, 0.3),)))
+    both = screen_all(prob, [lin], [a, b])
+    assert set(both) == {"toy", "other"}
+    assert [s.values for s in both["toy"].starts] == [s.values for s in screen(prob, [lin], a).starts]

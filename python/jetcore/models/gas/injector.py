@@ -217,7 +217,7 @@ class GasInjector:
         """A copy with some parameters changed. Names may be parameters of either form or
         effect parameters (or effect names). In the dimensionless form, changing any of
         ``g2_minus``, ``theta_minus``, ``l2_minus`` lets the "+" set follow through eqs. 18-21
-        (unless "+" values are given too), and the scales and conditions (``supply_voltage_v``,
+        (a "+" value given in the same call replaces the followed one), and the scales and conditions (``supply_voltage_v``,
         ``stiffness_n_per_m``, ``x_max_m``, ``resistance_ohm``, ``ambient_pressure_pa``, ...) go
         through the physics: the physical quantity changes, the groups are recomputed. Other
         names of the other form switch the object to that form."""
@@ -254,11 +254,9 @@ class GasInjector:
         params = dict(self._params)
         if self._form == "dimensionless":
             fitted = {k: own.pop(k) for k in _FITTED_MINUS if k in own}
-            if fitted and not any(k in own for k in _PLUS_KEYS):
+            if fitted:  # the "+" set follows (eqs. 18-21); "+" values given too override it below
                 params = dict(_core.gas_with_fitted_minus(
                     params, *(fitted.get(k, params[k]) for k in _FITTED_MINUS)))
-            else:
-                params.update(fitted)
         params.update(own)
         return GasInjector(params, form=self._form, effects=effects)
 

@@ -23,16 +23,20 @@ __all__ = ["GasKind", "KIND", "PLAUSIBLE", "TYPICAL_EFFECT_SIZES"]
 # name -> (lower, upper, scale, free by default, suspect when fixed). Plausible ranges of the
 # dimensionless groups for an injector of this type (not tuned to any data): the paper's value
 # within a factor of a few, inside the core's allowed range. The default free set is the seven
-# groups paper 001 calibrated on its 9 bar chart (section 3.2) plus the flow area A_FO, which the
-# paper does not give. Freeing gamma2-, Theta- or lambda2- moves the "+" branch with them through
-# eqs. 18-21, as in the paper; the "+" groups themselves are not freed on their own.
+# groups paper 001 calibrated on its 9 bar chart (section 3.2), the flow area A_FO, which the paper
+# does not give, and two constants the chart pins that a bench part does not know well: the
+# natural frequency omega_n (Table 5 fitted it) and the magnetization knee I_g (each changes a
+# chart at 8-10 bar by chi^2 of 20-800 at 5 %, 0.05 mg noise). Freeing gamma2-, Theta- or
+# lambda2- moves the "+" branch with them through eqs. 18-21, as in the paper. Suspects (released
+# one at a time by a diagnosis) are the fixed constants a chart can see: the release law of
+# eq. 17, g5, the "+" branch's offset g1+ and the remanent offsets g1- and c1/c2.
 PLAUSIBLE: Dict[str, tuple] = {
-    "g1_minus": (0.0, 2.0, 0.5, False, False),
+    "g1_minus": (0.0, 2.0, 0.5, False, True),  # a remanent force (Table 3: 0)
     "g2_minus": (0.0, 50.0, 10.5, True, False),
     "l1_minus": (-1.0, 1.0, 0.1, False, False),
     "l2_minus": (0.0, 10.0, 0.5, True, False),
     "theta_minus": (0.05, 20.0, 1.4, True, False),
-    "g1_plus": (0.0, 10.0, 3.34, False, False),
+    "g1_plus": (0.0, 10.0, 3.34, False, True),
     "g2_plus": (0.0, 10.0, 2.48, False, False),
     "l1_plus": (0.0, 0.5, 0.049, False, False),
     "l2_plus": (-1.0, 1.0, 0.1, False, False),
@@ -42,12 +46,12 @@ PLAUSIBLE: Dict[str, tuple] = {
     "g4": (0.0, 10.0, 1.7, True, False),
     "g5": (-2.0, 1.0, 0.375, False, True),  # preload and ambient-area force: a spring tolerance
     "xi": (0.0, 1.0, 0.55, True, False),  # a ratio of kinetic energies
-    "i_g": (0.1, 1.0, 0.415, False, True),  # the magnetization knee, 0.24-2.4 A at 13 V / 5.4 ohm
+    "i_g": (0.1, 1.0, 5.4 / 13.0, True, False),  # the magnetization knee, 0.24-2.4 A at 13 V / 5.4 ohm
     "release_i0sq_a2": (0.0, 1.0, 0.114, False, True),  # Table 1, measured on another bench
     "release_i0sq_per_bar_a2": (0.0, 1.0, 0.119, False, True),
-    "release_c1_over_c2_a": (0.0, 1.0, 0.1, False, False),
+    "release_c1_over_c2_a": (0.0, 1.0, 0.1, False, True),
     "a_fo_m2": (1e-8, 2e-5, 2e-6, True, False),  # not in the paper; at most ~7 seat areas
-    "omega_n_rad_s": (2 * math.pi * 50, 2 * math.pi * 250, 684.87, False, True),  # Table 5 fitted 109 Hz
+    "omega_n_rad_s": (2 * math.pi * 50, 2 * math.pi * 250, 2 * math.pi * 109.0, True, False),  # Table 5 fitted 109 Hz
     "x_max_m": (1e-4, 1e-3, 3e-4, False, False),
     "stiffness_n_per_m": (200.0, 1e4, 1600.0, False, False),
     "resistance_ohm": (1.0, 20.0, 5.4, False, False),
@@ -117,7 +121,7 @@ class GasKind(ModelKind):
         "asymmetric_restitution": {"xi_seat_delta": -0.15},
     }
     #: Paper 001 section 3.2's calibrated groups in its order, then the flow area.
-    free_order = ("zeta", "g2_minus", "g3", "g4", "xi", "theta_minus", "l2_minus", "a_fo_m2")
+    free_order = ("zeta", "g2_minus", "g3", "g4", "xi", "theta_minus", "l2_minus", "a_fo_m2", "omega_n_rad_s", "i_g")
 
     @property
     def model_class(self) -> type:

@@ -25,27 +25,33 @@ __all__ = ["JetKind", "KIND", "PLAUSIBLE", "TYPICAL_EFFECT_SIZES", "PAPER_TIMES_
 # piston equation (eq. 2) exactly as the viscous friction C_VF does (both multiply dy2/dt), so no
 # data can separate them; D_P stays at 0.01 N s/m and C_VF carries the sum. The breakaway ratio
 # C_BF is bounded at 1.15: above ~1.17 steady sliding becomes a stick-slip limit cycle that the
-# paper's steady ~180 m/s rules out (docs/models/jet.md). The values lost with the paper's
-# Table II (R, L, m_c, K_p, A_p, L_f) and the measured-with-scatter Bl and B_af are suspects.
+# paper's steady ~180 m/s rules out (docs/models/jet.md). The default set adds the two constants
+# that position traces pin and that a bench part does not know well: the rubber tip's stiffness
+# K_p and the force constant Bl (measured 8.98 +- 1.51 N/A); each changes a 304 V step's traces
+# by chi^2 > 1000 at 5 % (0.02 mm noise). Suspects (released one at a time by a diagnosis): the
+# coil's R, L and m_c, and on the fluid side the bulk modulus B_af only: to first order the
+# fluid-side parameters (A_p, L_f, rho, B_af, the orifice radius) and the orifice effects move
+# the traces in one direction (cosines 0.996-1.000), so one suspect stands for them; the
+# geometry (A_p, L_f, r_o) and the fluid (rho) a bench knows.
 PLAUSIBLE: Dict[str, tuple] = {
-    "coil_resistance_ohm": (4.0, 16.0, 8.4, False, True),
+    "coil_resistance_ohm": (4.0, 16.0, 8.4, False, True),  # ~ -0.99 correlated with Bl on a step
     "coil_inductance_H": (2e-3, 3e-2, 8.4e-3, False, True),
-    "force_constant_N_A": (6.0, 12.0, 8.98, False, True),  # paper: 8.98 +- 1.51 N/A
+    "force_constant_N_A": (6.0, 12.0, 8.98, True, False),  # paper: 8.98 +- 1.51 N/A: free by default
     "coil_mass_kg": (0.02, 0.2, 0.06, False, True),
     "piston_mass_kg": (5e-4, 1e-2, 2e-3, False, False),  # results barely depend on it
     "coil_damping_N_s_m": (0.0, 200.0, 15.0, True, False),
     "piston_damping_N_s_m": (0.0, 10.0, 0.01, False, False),  # indistinguishable from C_VF
-    "tip_stiffness_N_m": (2e4, 5e5, 1e5, False, True),
+    "tip_stiffness_N_m": (2e4, 5e5, 1e5, True, False),  # a rubber tip: free by default
     "preload_force_N": (0.0, 50.0, 4.0, True, False),
     "coulomb_pressure_coeff_m2": (0.0, 5e-5, 9e-6, True, False),
     "breakaway_ratio": (1.0, 1.15, 0.1, True, False),
     "stribeck_coeff_s_m": (0.0, 100.0, 5.0, True, False),
     "viscous_friction_N_s_m": (0.0, 100.0, 9.36, True, False),
     "regularization_speed_m_s": (1e-3, 0.05, 0.01, False, False),  # numerics of eq. 5, not physics
-    "bulk_modulus_Pa": (2e8, 2e9, 6.4e8, False, True),
+    "bulk_modulus_Pa": (2e8, 2e9, 6.4e8, False, True),  # the fluid side's one suspect (see below)
     "orifice_radius_m": (5e-5, 2e-4, 9.6e-5, False, False),  # measured (paper: 96 um)
-    "piston_area_m2": (5e-6, 2e-5, 9.62e-6, False, True),
-    "fluid_length_m": (0.01, 0.08, 0.035, False, True),
+    "piston_area_m2": (5e-6, 2e-5, 9.62e-6, False, False),
+    "fluid_length_m": (0.01, 0.08, 0.035, False, False),
     "density_kg_m3": (900.0, 1100.0, 1000.0, False, False),
     "laminar_jet_speed_m_s": (0.0, 1.0, 0.0625, False, False),  # numerics of eq. 8 near P = 0
 }
@@ -96,7 +102,7 @@ class JetKind(ModelKind):
     }
     #: Paper 000's Table I order.
     free_order = ("preload_force_N", "coulomb_pressure_coeff_m2", "breakaway_ratio", "stribeck_coeff_s_m",
-                  "coil_damping_N_s_m", "viscous_friction_N_s_m")
+                  "coil_damping_N_s_m", "viscous_friction_N_s_m", "tip_stiffness_N_m", "force_constant_N_A")
 
     @property
     def model_class(self) -> type:

@@ -301,7 +301,7 @@ fn run<const N: usize, S: System<N>, O: Observer<N>, St: Stepper<N>>(
                 // both sides of t, so the last stage (FSAL) is f(t, y) and the step-size proposal
                 // is the controller's own (a step clamped onto a time event keeps the longer
                 // earlier proposal). The event memory holds this step end's values. Restarting
-                // would only cost an evaluation and a HINIT guess (spec/numerics.md: the restart
+                // would only cost an evaluation and a HINIT guess (docs/numerics.md, "Events": the restart
                 // is needed after a reset, when the stage is stale).
                 debug_assert!(y == before);
                 continue;

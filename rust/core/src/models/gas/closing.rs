@@ -1,4 +1,4 @@
-//! The closing phase in closed form (paper 001, eq. 10 after the pulse; spec/gas-injector.md,
+//! The closing phase in closed form (paper 001, eq. 10 after the pulse; docs/models/gas.md,
 //! "Equations").
 //!
 //! After the pulse end the coil current is zero at once (paper section 1, "instantaneous drop"),
@@ -37,7 +37,7 @@
 //! the seat), rest when the rebound is slower than `REST_SPEED` (or its flight shorter than 100
 //! event resolutions; the closed form is exact, so the fixed-step rule of explicit Euler does not
 //! apply here), Karnopp stick at X' = 0 while |F| <= g4, resting on the lift stop while
-//! F >= -g4 (spec/gas-injector.md, "Friction"), and the run ends when the needle rests on the
+//! F >= -g4 (docs/models/gas.md, "Equations"), and the run ends when the needle rests on the
 //! seat. The time resolution and the Zeno guard are the driver's ([`EventClock`]). A needle that
 //! rests on the lift stop or sticks never moves again (the forces are constant): that is the
 //! closing-horizon error, as on the numerical path.
