@@ -4,12 +4,13 @@ The data come from the independent reference models (``tests/reference``: scipy 
 sharing no code with jetcore's Rust models), with
 
 - base parameters drawn uniformly within +-SPREAD (default 5 %) of the defaults: every parameter
-  of the model's default free set AND fixed parameters (gas: g5, the release law's two
-  coefficients, Theta+; jet: L, B_af, A_p, L_f), each case seeded;
+  of the model's default free set AND four fixed parameters (gas: g5, the release law's two
+  coefficients, Theta+; jet: L, B_af, R, m_c), each case seeded (``reference.cases``);
 - one hidden effect (or none) with a size log-uniform over [MIN, MAX] (default 1/4 to 2) times
   its typical size, on a random side where both are allowed;
-- the bundled datasets' noise (gas: charts at 8, 9, 10 bar every 0.05 ms, 0.05 mg; jet: coil
-  and piston traces of a 304 V / 25 ms step every 0.5 ms, 0.02 mm).
+- bench layouts with the bundled datasets' noise (gas: charts at 8, 9, 10 bar every 0.05 ms,
+  303 points, 0.05 mg; jet: coil and piston traces of 25 ms steps at 200, 304 and 400 V every
+  0.1 ms over 30 ms, 1806 samples, 0.02 mm).
 
 jetcore then diagnoses each table as a new user would: ``diagnose(default model, data)``, from
 the defaults, not from the truth. Printed: a confusion matrix, truth x verdict, with the
@@ -39,10 +40,7 @@ running anything again.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
-import math
-import os
 import sys
 import time
 from collections import Counter, defaultdict
@@ -53,91 +51,31 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from reference import gas as ref_gas  # noqa: E402
-from reference import jet as ref_jet  # noqa: E402
-from reference import tables as ref_tables  # noqa: E402
+from reference import cases as ref_cases  # noqa: E402
 
 from jetcore.data import Measurements  # noqa: E402
 from jetcore.diagnose import diagnose  # noqa: E402
 from jetcore.models import registry  # noqa: E402
 
-GAS_TIMES_MS = tuple(np.round(np.arange(1.0, 6.0 + 1e-9, 0.05), 10))
-JET_TIMES_MS = tuple(np.round(np.arange(0.5, 25.0 + 1e-9, 0.5), 10))
-
-# jetcore parameter -> reference field (a dotted path into GasParams / JetParams) and the factor
-# from jetcore's value to the reference's.
-GAS_MAP = {
-    "zeta": ("zeta", 1.0), "g3": ("g3", 1.0), "g4": ("g4", 1.0), "xi": ("xi", 1.0), "g5": ("g5", 1.0),
-    "a_fo_m2": ("a_fo_mm2", 1e6), "omega_n_rad_s": ("f_n_Hz", 1.0 / (2.0 * math.pi)),
-    "release_i0sq_a2": ("release_a_A2", 1.0), "release_i0sq_per_bar_a2": ("release_b_A2_per_bar", 1.0),
-    "theta_plus": ("plus.theta", 1.0), "g1_plus": ("plus.g1", 1.0), "g2_plus": ("plus.g2", 1.0),
-    "i_g": ("i_g_A", 13.0 / 5.40),
-}
-GAS_FITTED_MINUS = ("g2_minus", "theta_minus", "l2_minus")  # set through eqs. 18-21 (scaled)
+# Fixed parameters drawn off their defaults too (besides the default free set): constants a bench
+# knows least (the jet's coil R, L and mass and the fluid's bulk modulus; the gas's spring and
+# ambient-area force g5 and the release law measured on another bench) and, for the gas, the "+"
+# branch's Theta+, which jetcore ties to the fitted "-" branch (eqs. 18-21). Geometry a bench
+# measures to ~1 % (the jet's piston area and fluid length) stays nominal.
 GAS_FIXED = ("g5", "release_i0sq_a2", "release_i0sq_per_bar_a2", "theta_plus")
-JET_MAP = {
-    "coil_resistance_ohm": "R_ohm", "coil_inductance_H": "L_H", "force_constant_N_A": "Bl_N_per_A",
-    "coil_mass_kg": "m_c_kg", "piston_mass_kg": "m_p_kg", "tip_stiffness_N_m": "K_p_N_per_m",
-    "coil_damping_N_s_m": "D_C_Ns_per_m", "piston_damping_N_s_m": "D_P_Ns_per_m", "preload_force_N": "F_P_N",
-    "coulomb_pressure_coeff_m2": "C_CFF_m2", "breakaway_ratio": "C_BF", "stribeck_coeff_s_m": "C_TA_s_per_m",
-    "viscous_friction_N_s_m": "C_VF_Ns_per_m", "bulk_modulus_Pa": "B_af_Pa", "orifice_radius_m": "orifice_radius_m",
-    "piston_area_m2": "A_p_m2", "fluid_length_m": "L_f_m", "density_kg_m3": "rho_kg_per_m3",
-}
-JET_FIXED = ("coil_inductance_H", "bulk_modulus_Pa", "piston_area_m2", "fluid_length_m")
+JET_FIXED = ("coil_inductance_H", "bulk_modulus_Pa", "coil_resistance_ohm", "coil_mass_kg")
+#: The time goals of a diagnosis in the bench layouts, 2 cores.
+TIME_GOAL_S = {"gas_injector": 15.0, "jet_injector": 10.0}
 CATEGORIES = ("named right", "named wrong", "ambiguous with truth", "ambiguous with truth (3+)",
               "ambiguous without truth", "parameter change", "nothing claimed")
 
 
-def _set(params, path: str, value: float):
-    if "." in path:
-        branch, field = path.split(".")
-        return dataclasses.replace(params, **{branch: dataclasses.replace(getattr(params, branch), **{field: value})})
-    return dataclasses.replace(params, **{path: value})
-
-
-def _get(params, path: str) -> float:
-    obj = params
-    for part in path.split("."):
-        obj = getattr(obj, part)
-    return float(obj)
-
-
 def truth_case(model: str, effect, seed: int, spread: float, size_range) -> dict:
-    """The hidden truth of one case: base deviations (jetcore names, relative), effect and size."""
-    rng = np.random.default_rng([seed, hash(model) % 2**31, hash(str(effect)) % 2**31])
+    """The hidden truth of one case (reference.cases.draw_case with jetcore's names)."""
     kind = registry.kind(model)
     names = [p.name for p in kind.default_free()] + list(GAS_FIXED if model == "gas_injector" else JET_FIXED)
-    if model == "gas_injector":  # zero defaults (g1-, l1-, ...) stay zero: a relative change of 0 is 0
-        names = [n for n in names if n in GAS_MAP or n in GAS_FITTED_MINUS]
-    rel = {n: float(rng.uniform(-spread, spread)) for n in dict.fromkeys(names)}
-    out = {"model": model, "seed": seed, "base": rel, "effect": effect, "effect_params": {}}
-    if effect is not None:
-        e = kind.effect(effect)
-        for p in e.params:
-            size = p.scale * math.exp(rng.uniform(math.log(size_range[0]), math.log(size_range[1])))
-            sides = [s for s in (1.0, -1.0) if p.lower <= p.null + s * size <= p.upper]
-            side = sides[int(rng.integers(len(sides)))]
-            out["effect_params"][p.name] = p.null + side * size
-    return out
-
-
-def reference_params(case: dict):
-    """The reference model's parameters of a case."""
-    if case["model"] == "gas_injector":
-        p = ref_gas.PAPER
-        g2 = p.minus.g2 * (1 + case["base"].get("g2_minus", 0.0))
-        th = p.minus.theta * (1 + case["base"].get("theta_minus", 0.0))
-        l2 = p.minus.l2 * (1 + case["base"].get("l2_minus", 0.0))
-        p = ref_gas.with_fitted_minus(p, g2, th, l2, plus="scaled")
-        for name, r in case["base"].items():
-            if name in GAS_MAP:
-                path, _ = GAS_MAP[name]
-                p = _set(p, path, _get(p, path) * (1 + r))
-        return dataclasses.replace(p, **case["effect_params"])
-    p = ref_jet.DEFAULT
-    for name, r in case["base"].items():
-        p = _set(p, JET_MAP[name], _get(p, JET_MAP[name]) * (1 + r))
-    return dataclasses.replace(p, **case["effect_params"])
+    params = [] if effect is None else [(p.name, p.null, p.lower, p.upper, p.scale) for p in kind.effect(effect).params]
+    return ref_cases.draw_case(model, seed, names, spread, effect, params, size_range)
 
 
 def table_for(case: dict, cache: Path | None, workers: int) -> Measurements:
@@ -145,12 +83,7 @@ def table_for(case: dict, cache: Path | None, workers: int) -> Measurements:
     path = None if cache is None else cache / "tables" / key
     if path is not None and path.exists():
         return Measurements.from_frame(pd.read_csv(path), source=str(path))
-    params = reference_params(case)
-    if case["model"] == "gas_injector":
-        frame = ref_tables.gas_chart_table(params, pressures_bar=(8.0, 9.0, 10.0), injection_times_ms=GAS_TIMES_MS,
-                                           std_mg=0.05, seed=case["seed"], max_workers=workers)
-    else:
-        frame = ref_tables.jet_trace_table(params, times_ms=JET_TIMES_MS, std=0.02, seed=case["seed"])
+    frame = ref_cases.case_table(case, workers=workers)
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
         frame.to_csv(path, index=False)
@@ -159,8 +92,8 @@ def table_for(case: dict, cache: Path | None, workers: int) -> Measurements:
 
 def evidence(d) -> dict:
     """What the verdict rule needs, to re-score without running again."""
-    return {"verdict": d.verdict, "ranking": [{"name": r["candidate"], "kind": r["kind"],
-                                               "delta_aic": r["refit"]["delta_aic"],
+    return {"verdict": d.verdict, "ranking": [{"name": r["candidate"], "kind": r["kind"], "hypothesis": r["hypothesis"],
+                                               "against": r["refit"]["against"], "delta_aic": r["refit"]["delta_aic"],
                                                "lr_p_value": r["refit"]["lr_p_value"],
                                                "explained_share": r["refit"]["explained_share"]}
                                               for r in d.ranking]}
@@ -209,6 +142,10 @@ def report(rows: list) -> None:
               f"(goal >= 90 %)")
         if none:
             print(f"  no effect: claims {claims}/{len(none)} = {100 * claims / len(none):.0f} % (goal <= 5 %)")
+        secs = np.array([r["seconds"] for r in items])
+        goal = TIME_GOAL_S[model]
+        print(f"  seconds per diagnosis: median {np.median(secs):.1f}, 90th percentile {np.percentile(secs, 90):.1f}, "
+              f"max {secs.max():.1f}; under {goal:g} s: {np.sum(secs < goal)}/{len(secs)} (goal: every case)")
 
 
 def main() -> int:

@@ -181,11 +181,11 @@ def test_multistart_near_the_start_keeps_the_best(charts):
     names = ["g3", "a_fo_m2"]
     rep = calibrate_model(_offset(TRUTH, names, 0.03, 2), charts[13], names, starts=3, seed=1)
     starts = rep.result.starts
-    assert len(starts) == 3
+    assert len(starts) == 4 and starts[-1]["x0"] == "staged"  # 3 starts, and the staged fit from the first
     assert rep.result.cost <= min(s["cost"] for s in starts) + 1e-9
     x0 = np.array(starts[0]["x0"])
     scale = np.array([p.scale for p in rep.free])
-    for s in starts[1:]:  # drawn within 5 % of each scale around the start (FIT_SETTINGS)
+    for s in starts[1:-1]:  # drawn within 5 % of each scale around the start (FIT_SETTINGS)
         assert np.all(np.abs(np.array(s["x0"]) - x0) <= 0.05 * scale + 1e-15)
 
 

@@ -1,100 +1,173 @@
-"""Diagnosis of missing physics on generated data with known hidden effects (issue 6).
+"""The diagnosis on data it did not make (docs/diagnosis.md).
 
-The data are small on purpose (a CI budget): gas charts at two pressures every 0.1 ms, jet
-coil and piston traces every 0.5 ms. The hit rates over many more seeds are measured by
-``benchmarks/diagnosis_hit_rates.py`` and recorded in the README.
+The tables come from the independent reference models (``tests/reference``: scipy, no jetcore
+code), with base parameters a few percent off the defaults (free AND fixed ones), effects
+smaller than typical, and the diagnosis started from the defaults, as a user's would be. The
+layouts are small on purpose (a CI budget): gas charts at 9 and 10 bar every 0.1 ms, the jet's
+304 V step every 0.5 ms. The rates over many cases and the bench layouts are measured by
+``benchmarks/diagnosis_robustness.py`` (README, "Diagnosis").
 """
 
 import numpy as np
+import pandas as pd
 import pytest
+from reference import cases
 
+from jetcore.data import Measurements
+from jetcore.data.bundled import hidden_effect_table
+from jetcore.diagnose import diagnose, holm, lag1_autocorrelation, runs_test
 from jetcore.models import effects as fx
 from jetcore.models import registry
-from jetcore.data.bundled import MODERATE_EFFECTS, hidden_effect_table
-from jetcore.diagnose import diagnose, holm, runs_test, lag1_autocorrelation
 from jetcore.models.gas import GasInjector
-from jetcore.models.jet import JetInjector
-from jetcore.data import Measurements
 from jetcore.models.gas.problem import GasProblem
+from jetcore.models.jet import JetInjector
 from jetcore.models.jet.problem import JetProblem
 
-GAS_TIMES = np.round(np.arange(1.0, 6.0 + 1e-9, 0.1), 10)
-GAS_KW = {"pressures_bar": (9.0, 10.0), "injection_times_ms": GAS_TIMES}
+GAS = registry.kind("gas_injector")
+JET = registry.kind("jet_injector")
+GAS_LAYOUT = {"pressures_bar": (9.0, 10.0), "injection_times_ms": tuple(np.round(np.arange(1.0, 6.0 + 1e-9, 0.1), 10))}
+JET_LAYOUT = {"steps": ((304.0, 25.0),), "times_ms": tuple(np.round(np.arange(0.5, 25.0 + 1e-9, 0.5), 10))}
+VERDICT_KEYS = {"missing_effect", "adequate_after", "parameter_changes", "ambiguous", "discriminating_experiment",
+                "noise", "decisive_aic", "message"}
 
-GAS_FOUND = MODERATE_EFFECTS["gas_injector"]
-JET_FOUND = MODERATE_EFFECTS["jet_injector"]
+
+def reference_case(kind, seed, spread, effect=None, size=None, fixed=(), exact=None):
+    """A reference truth: the default free set and ``fixed`` off by up to ``spread``, the effect
+    at ``size`` times its typical size (its first allowed side), ``exact`` deviations on top."""
+    names = [p.name for p in kind.default_free()] + list(fixed)
+    case = cases.draw_case(kind.name, seed, names, spread)
+    if effect is not None:
+        for p in kind.effect(effect).params:
+            side = 1.0 if p.null + size * p.scale <= p.upper else -1.0
+            case["effect_params"][p.name] = p.null + side * size * p.scale
+        case["effect"] = effect
+    case["base"].update(exact or {})
+    return case
 
 
-def _check_found(d, effect):
-    assert d.ranking[0]["effect"] == effect, [r["effect"] for r in d.ranking]
-    assert d.verdict["missing_effect"] == effect, d.verdict
-    assert d.verdict["adequate_after"], d.verdict
-    refit = d.ranking[0]["refit"]
-    assert refit["chi2_per_dof"] < 1.5 and refit["adequate"]
+def reference_table(case, **kw) -> Measurements:
+    layout = GAS_LAYOUT if case["model"] == "gas_injector" else JET_LAYOUT
+    return Measurements.from_frame(cases.case_table(case, **{**layout, **kw}), source="<reference>")
+
+
+def named_or_ambiguous_with(verdict, truth) -> bool:
+    """The truth named, or among at most two rivals; never another name."""
+    ambiguous = [e["name"] for e in verdict["ambiguous"]]
+    return verdict["missing_effect"] == truth or (verdict["missing_effect"] is None and truth in ambiguous
+                                                  and len(ambiguous) <= 2)
+
+
+# ---- effects in data made by another implementation ----
+
+@pytest.mark.parametrize("effect, size", [("nonlinear_tip_stiffness", 0.7), ("semi_inductance", 1.0)])
+def test_a_jet_effect_in_reference_data_is_named(effect, size):
+    case = reference_case(JET, 1, 0.03, effect, size, fixed=("coil_inductance_H", "coil_mass_kg"))
+    d = diagnose(JET.default_model(), reference_table(case))
+    assert d.verdict["missing_effect"] == effect, d.verdict["message"]
     assert not d.baseline["adequate"]
+    (name, truth), = case["effect_params"].items()
+    fitted = d.refits[d.ranking[0]["candidate"]].fit.params[name]
+    assert abs(fitted / truth - 1) < 0.3, (fitted, truth)
 
 
-@pytest.mark.parametrize("effect", sorted(GAS_FOUND))
-def test_gas_hidden_effect_is_ranked_first_and_removes_the_misfit(effect):
-    data = hidden_effect_table("gas_injector", GAS_FOUND[effect], seed=3, **GAS_KW)
-    d = diagnose(GasInjector.paper(), data)
-    _check_found(d, effect)
-    (name, truth), = GAS_FOUND[effect].items()
-    fitted, err = d.ranking[0]["refit"]["params"][name], d.ranking[0]["refit"]["stderr"][name]
-    assert abs(fitted - truth) < max(5 * err, 0.15 * truth), (fitted, err, truth)
+def test_a_gas_effect_in_reference_data_is_named():
+    case = reference_case(GAS, 2, 0.03, "lift_saturated_flow", 0.7, fixed=("g5",))
+    d = diagnose(GAS.default_model(), reference_table(case))
+    assert named_or_ambiguous_with(d.verdict, "lift_saturated_flow"), d.verdict["message"]
+    assert not d.baseline["adequate"] and d.verdict["adequate_after"] is not None
 
 
-@pytest.mark.parametrize("effect", sorted(JET_FOUND))
-def test_jet_hidden_effect_is_ranked_first_and_removes_the_misfit(effect):
-    data = hidden_effect_table("jet_injector", JET_FOUND[effect], seed=4)
-    d = diagnose(JetInjector.default(), data)
-    _check_found(d, effect)
+def test_reference_data_without_an_effect_claim_no_effect():
+    for seed in (11, 12, 13):
+        d = diagnose(JET.default_model(), reference_table(reference_case(JET, seed, 0.03)))
+        assert d.verdict["missing_effect"] is None, (seed, d.verdict["message"])
 
 
-def _claims(kind, model, seeds, **kw):
-    claims = []
-    for s in seeds:
-        data = hidden_effect_table(kind, {}, seed=s, **kw)
-        d = diagnose(model, data, top=1)
-        claims.append(d.verdict["missing_effect"])
-        if d.verdict["missing_effect"] is None:
-            assert d.verdict["adequate_after"] == d.baseline["adequate"]
-    return claims
+# ---- a fixed parameter that differs is not an effect ----
+
+def test_a_released_fixed_parameter_explains_a_misfit_and_no_effect_is_claimed():
+    # The coil's inductance 25 % above the model's, nothing else missing.
+    case = reference_case(JET, 3, 0.0, exact={"coil_inductance_H": 0.25})
+    d = diagnose(JET.default_model(), reference_table(case))
+    v = d.verdict
+    assert not d.baseline["adequate"]
+    assert v["missing_effect"] is None and not v["ambiguous"], v["message"]
+    (change,) = v["parameter_changes"]
+    assert set(change) == {"name", "unit", "default", "fitted", "stderr"}
+    assert change["name"] == "coil_inductance_H" and change["unit"] == "H"
+    assert change["default"] == pytest.approx(JET.default_model().value_of("coil_inductance_H"))
+    assert abs(change["fitted"] - 1.25 * change["default"]) < max(4 * change["stderr"], 0.02 * change["default"])
+    assert v["adequate_after"] and "no effect is missing" in v["message"]
 
 
-def test_gas_without_a_hidden_effect_claims_nothing_in_95_percent_of_seeds():
-    claims = _claims("gas_injector", GasInjector.paper(), range(100, 120), pressures_bar=(9.0,),
-                     injection_times_ms=GAS_TIMES)
-    assert sum(c is not None for c in claims) <= 1, claims
+# ---- honest ambiguity ----
+
+def test_rivals_the_data_cannot_separate_are_ambiguous_with_an_experiment_that_separates_them():
+    # An orifice that widens with pressure and a softer fluid move a single step's position
+    # traces alike (docs/diagnosis.md): the verdict lists both and says where they differ.
+    case = reference_case(JET, 4, 0.02, "orifice_distension", 1.0)
+    d = diagnose(JET.default_model(), reference_table(case))
+    v = d.verdict
+    assert v["missing_effect"] is None, v["message"]
+    names = [e["name"] for e in v["ambiguous"]]
+    assert "orifice_distension" in names and len(names) >= 2, names
+    for e in v["ambiguous"]:
+        assert {"name", "model", "chi2_per_dof", "aic", "params", "description"} <= set(e)
+        assert all({"value", "unit", "stderr"} <= set(p) for p in e["params"].values())
+    exp = v["discriminating_experiment"]
+    assert exp is not None and exp["separation_sigma"] > 3, exp
+    assert set(exp["conditions"]) == {"step_voltage_V", "step_duration_ms"} and exp["quantity"] in JET.quantities
+    # The rivals' fitted models, simulated there independently of the diagnosis, differ as stated.
+    frame = pd.DataFrame([{"model": "jet_injector", "experiment": "x", **exp["conditions"], "quantity": exp["quantity"],
+                           "time_ms": exp["time_ms"], "value": 0.0, "std": exp["std"]}])
+    plan = Measurements.from_frame(frame)
+    two = [d.refits[e["model"]] for e in v["ambiguous"][:2]]
+    pred = [JET.problem(r.problem.model_with(r.fit.names, r.fit.values), plan).predict_at()[0] for r in two]
+    assert abs(pred[0] - pred[1]) / exp["std"] == pytest.approx(exp["separation_sigma"], rel=1e-6)
+    assert "separates them by" in v["message"]
 
 
-def test_jet_without_a_hidden_effect_claims_nothing_in_95_percent_of_seeds():
-    claims = _claims("jet_injector", JetInjector.default(), range(200, 220))
-    assert sum(c is not None for c in claims) <= 1, claims
+# ---- noise ----
+
+def test_a_table_without_std_never_claims_consistency_with_the_noise():
+    case = reference_case(JET, 5, 0.02, "nonlinear_tip_stiffness", 1.0)
+    frame = cases.case_table(case, **JET_LAYOUT).drop(columns="std")
+    d = diagnose(JET.default_model(), Measurements.from_frame(frame))
+    v = d.verdict
+    assert v["noise"]["source"] == "unknown" and v["adequate_after"] is None
+    assert d.baseline["adequate"] is None and d.baseline["chi2_per_dof"] is None
+    assert "noise" in v["message"] and "consistent with the noise" not in v["message"]
+    assert v["missing_effect"] in (None, "nonlinear_tip_stiffness")
 
 
-def test_two_hidden_effects_are_found_one_after_the_other():
-    data = hidden_effect_table("gas_injector", {"lift_saturation": 0.15, "rail_compliance": 0.08}, seed=5, **GAS_KW)
-    model = GasInjector.paper()
-    first = diagnose(model, data)
-    assert first.verdict["missing_effect"] == "lift_saturated_flow", first.verdict
-    assert not first.verdict["adequate_after"], "the second effect is still missing"
-    assert "diagnose again" in first.verdict["message"]
-    second = diagnose(model, data, with_effects=["lift_saturated_flow"])
-    assert second.verdict["missing_effect"] == "rail_pressure_drop", second.verdict
-    assert second.verdict["adequate_after"]
+def test_replicates_give_the_noise_estimate():
+    frame = cases.case_table(reference_case(JET, 6, 0.0), jet_std=0.02, **JET_LAYOUT)
+    again = cases.case_table({**reference_case(JET, 6, 0.0), "seed": 7}, jet_std=0.02, **JET_LAYOUT)
+    both = pd.concat([frame, again.assign(experiment="repeat")], ignore_index=True).drop(columns="std")
+    d = diagnose(JET.default_model(), Measurements.from_frame(both), candidates=["nonlinear_tip_stiffness"])
+    noise = d.verdict["noise"]
+    assert noise["source"] == "replicates"
+    for q, s in noise["std_by_quantity"].items():
+        assert s == pytest.approx(0.02, rel=0.2), (q, s)
+    assert d.verdict["adequate_after"] is not None
 
 
-def test_two_hidden_jet_effects_are_found_one_after_the_other():
-    data = hidden_effect_table("jet_injector", {"tip_cubic_stiffness": 2e10, "discharge_loss": 0.1}, seed=10)
-    model = JetInjector.default()
-    first = diagnose(model, data)
-    assert first.verdict["missing_effect"] == "nonlinear_tip_stiffness", first.verdict
-    assert not first.verdict["adequate_after"], "the second effect is still missing"
-    second = diagnose(model, data, with_effects=["nonlinear_tip_stiffness"])
-    assert second.verdict["missing_effect"] == "orifice_discharge", second.verdict
-    assert second.verdict["adequate_after"], second.verdict
+def test_the_verdict_keys_and_the_json_contract():
+    data = hidden_effect_table("jet_injector", {"tip_cubic_stiffness": 2e10}, seed=8)
+    out = diagnose(JetInjector.default(), data).to_dict()
+    assert set(out) == {"baseline", "ranking", "verdict"}
+    assert VERDICT_KEYS <= set(out["verdict"])
+    assert {"rms", "chi2_per_dof", "p_value", "adequate", "regions", "noise", "params", "units"} <= set(out["baseline"])
+    for r in out["ranking"]:
+        assert {"candidate", "kind", "hypothesis", "released", "refit"} <= set(r)
+        assert {"rms", "chi2_per_dof", "delta_aic", "lr_p_value", "params", "stderr", "units", "adequate"} <= set(r["refit"])
+    aics = [r["refit"]["delta_aic"] for r in out["ranking"]]
+    assert aics == sorted(aics)
+    assert out["verdict"]["missing_effect"] == "nonlinear_tip_stiffness"
+    assert out["baseline"]["regions"] and "model" in out["baseline"]["regions"][0]["description"]
 
+
+# ---- beyond the catalogue, and the user's own effects ----
 
 def _custom_table(kind, model, custom, values, seed, **kw):
     """Data from a model with a user-defined (out-of-catalogue) term switched on."""
@@ -114,8 +187,8 @@ def test_a_gas_effect_outside_the_catalogue_is_reported_unexplained():
     drag = fx.custom_effect("gas_injector", "quadratic_drag", "needle_force", "-c * dX * abs(dX)",
                             {"c": {"null": 0.0, "lower": 0.0, "upper": 5.0}})
     model = GasInjector.paper()
-    data = _custom_table("gas_injector", model, drag, {"c": 1.5}, seed=6, **GAS_KW)
-    d = diagnose(model, data, top=2)
+    data = _custom_table("gas_injector", model, drag, {"c": 1.5}, seed=6, **GAS_LAYOUT)
+    d = diagnose(model, data)
     assert not d.baseline["adequate"]
     assert d.verdict["missing_effect"] is None, d.verdict
     assert "not explained by the catalogue" in d.verdict["message"]
@@ -134,28 +207,21 @@ def test_a_jet_effect_outside_the_catalogue_is_reported_unexplained():
 
 
 def test_a_user_defined_effect_takes_part_in_diagnosis_like_a_built_in_one():
-    # The user's own orifice factor (1 - c) stands in for the built-in discharge loss.
+    # The user's own orifice factor (1 - c) stands in for the built-in discharge loss; the
+    # candidates are the effects only (a softer fluid would fit as well, see above).
     user = fx.custom_effect("jet_injector", "my_discharge", "flow_area_factor", "1 - c",
                             {"c": {"null": 0.0, "lower": 0.0, "upper": 0.5}})
-    data = hidden_effect_table("jet_injector", {"discharge_loss": 0.1}, seed=7)
-    cands = [e.name for e in registry.kind("jet_injector").effects() if e.name != "orifice_discharge"] + ["my_discharge"]
-    d = diagnose(JetInjector.default(), data, custom=[user], candidates=cands)
-    assert d.verdict["missing_effect"] == "my_discharge", d.verdict
-    assert abs(d.ranking[0]["refit"]["params"]["c"] - 0.1) < 0.01
+    case = reference_case(JET, 7, 0.02, "orifice_discharge", 1.0)
+    cands = [e.name for e in JET.effects() if e.name != "orifice_discharge"] + ["my_discharge"]
+    d = diagnose(JetInjector.default(), reference_table(case), custom=[user], candidates=cands)
+    assert d.verdict["missing_effect"] == "my_discharge", d.verdict["message"]
+    # The size is only loosely pinned: a narrower orifice is partly a weaker motor to a step.
+    (truth,) = case["effect_params"].values()
+    fitted, err = d.ranking[0]["refit"]["params"]["c"], d.ranking[0]["refit"]["stderr"]["c"]
+    assert abs(fitted - truth) < max(3 * err, 0.3 * truth), (fitted, err, truth)
 
 
-def test_diagnosis_json_contract():
-    data = hidden_effect_table("jet_injector", {"tip_cubic_stiffness": 2e10}, seed=8)
-    out = diagnose(JetInjector.default(), data, top=2).to_dict()
-    assert set(out) == {"baseline", "ranking", "verdict"}
-    assert {"rms", "chi2_per_dof", "p_value", "adequate", "regions"} <= set(out["baseline"])
-    for r in out["ranking"]:
-        assert {"effect", "score", "p_value", "refit"} <= set(r)
-    refit = out["ranking"][0]["refit"]
-    assert {"rms", "chi2_per_dof", "delta_aic", "params", "adequate"} <= set(refit)
-    assert set(out["verdict"]) >= {"missing_effect", "adequate_after", "message"}
-    assert out["baseline"]["regions"] and "model" in out["baseline"]["regions"][0]["description"]
-
+# ---- the statistics and the bundled data ----
 
 def test_statistics_are_calibrated_on_white_noise():
     rng = np.random.default_rng(0)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import textwrap
 from typing import Any, Dict
 
 import numpy as np
@@ -119,6 +120,7 @@ def diagnosis_stage(out_dir: str, show_progress: bool, dataset: str = "gas_eddy_
     the candidate effects, add the winner and watch the error fall."""
     from jetcore.data.bundled import BUNDLED, bundled
     from jetcore.diagnose import add_effect, diagnose
+    from jetcore.diagnose.text import diagnosis_text
     from jetcore.models import registry
     from jetcore.viz.fits import diagnosis_figure, improvement_figure
 
@@ -130,17 +132,7 @@ def diagnosis_stage(out_dir: str, show_progress: bool, dataset: str = "gas_eddy_
     d = diagnose(model, data, progress=say)
     b = d.baseline
     print(f"\nDiagnosis of {dataset}: the paper's model fitted to the chart")
-    print(f"  base fit: RMS {b['rms']:.3f} mg, chi2/dof {b['chi2_per_dof']:.2f} (p = {b['p_value']:.2g}): "
-          f"{'consistent with noise' if b['adequate'] else 'fails beyond the measurement noise'}")
-    for r in b["regions"][:4]:
-        print(f"  where it fails: {r['description']}")
-    print("  candidate effects, best first:")
-    for r in d.ranking[:4]:
-        ref = r["refit"]
-        tail = f" -> refit chi2/dof {ref['chi2_per_dof']:.2f}" if ref else ""
-        print(f"    {r['effect']:<24} score test p = {r['p_value']:.2g}, screen chi2 drop "
-              f"{r['screen_chi2_drop']:.3g}{tail}")
-    print(f"  verdict: {d.verdict['message']}")
+    print(textwrap.indent(diagnosis_text(d.to_dict(), top=4), "  "))
     path = os.path.join(out_dir, "diagnosis_base_fit.png")
     diagnosis_figure(d, path)
     _progress(f"wrote {path}", show_progress)

@@ -33,6 +33,7 @@ def _setup(a):
 
 def _cmd_diagnose(a) -> int:
     from jetcore.diagnose import diagnose
+    from jetcore.diagnose.text import diagnosis_text
 
     data, model, custom, free, say = _setup(a)
     d = diagnose(model, data, with_effects=names_list(a.with_effects), candidates=names_list(a.candidates) or None,
@@ -46,26 +47,7 @@ def _cmd_diagnose(a) -> int:
 
     write_plot(a, out, draw)
 
-    def text(o: dict) -> str:
-        b = o["baseline"]
-        verdict = "consistent with noise" if b["adequate"] else "misfit beyond the noise"
-        lines = [f"base fit: RMS {b['rms']:.4g}, chi2/dof {fmt(b['chi2_per_dof'], 3)}, p = {fmt(b['p_value'], 3)}"
-                 f" -> {verdict}"]
-        for r in b["regions"][:6]:
-            lines.append(f"  where it fails: {r['description']}")
-        lines.append("candidate effects (score test with Holm-corrected p; chi2 drop a screen of sizes promises):")
-        for r in o["ranking"]:
-            extra = ""
-            if r["refit"]:
-                f = r["refit"]
-                extra = f"  refit: chi2/dof {fmt(f['chi2_per_dof'], 3)}, dAIC {f['delta_aic']:.1f}, " + ", ".join(
-                    f"{k} = {v:.4g}" for k, v in f["params"].items())
-            lines.append(f"  {r['effect']:<24} score {r['score']:10.3g}  p {r['p_value']:.3g}  "
-                         f"screen drop {r['screen_chi2_drop']:9.3g}{extra}")
-        lines.append(f"verdict: {o['verdict']['message']}")
-        return "\n".join(lines)
-
-    emit(out, a.json, text)
+    emit(out, a.json, diagnosis_text)
     return EXIT_OK
 
 

@@ -25,8 +25,8 @@ BUNDLED = {
     "jet_tip_stiffening": ("jet_injector", {"tip_cubic_stiffness": 2e10}, {"seed": 21}),
 }
 
-#: model -> the moderate effect sizes of its kind (``ModelKind.moderate_effects``), which the tests
-#: and ``benchmarks/diagnosis_hit_rates.py`` hide in synthetic data.
+#: model -> the moderate effect sizes of its kind (``ModelKind.moderate_effects``), which tests hide
+#: in synthetic data.
 MODERATE_EFFECTS = {k.name: dict(k.moderate_effects) for k in registry.kinds()}
 
 

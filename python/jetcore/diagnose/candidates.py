@@ -47,6 +47,18 @@ class Candidate:
     def param_names(self) -> list:
         return [p.name for p in self.params]
 
+    @property
+    def hypothesis(self) -> Optional[str]:
+        """What the candidate claims: the name of the missing effect, or None ("no effect is
+        missing", a fixed parameter differs)."""
+        return None if self.effect is None else self.effect.name
+
+    def released(self) -> tuple:
+        """The released fixed parameters among its parameters (all of a release's; none of a
+        plain effect's; those freed with an effect, see :mod:`jetcore.diagnose.nuisance`)."""
+        own = set() if self.effect is None else {p.name for p in self.effect.params}
+        return tuple(p for p in self.params if p.name not in own)
+
     def free(self) -> list:
         return [p.free() for p in self.params]
 

@@ -11,6 +11,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from jetcore._json import json_safe
+from jetcore.diagnose import nuisance as nz
 from jetcore.diagnose import selection as sel
 from jetcore.diagnose.candidates import candidates as list_candidates
 from jetcore.diagnose.discriminate import discriminating_experiment
@@ -20,6 +21,7 @@ from jetcore.diagnose.screen import ScoreResult, score_test, screen_all
 from jetcore.diagnose.statistics import ALPHA, holm
 from jetcore.fit.compare import check_data
 from jetcore.fit.engine import FitResult
+from jetcore.fit.staged import best_of, smooth_part, staged_fit
 from jetcore.fit.parameters import Parameter
 
 __all__ = ["Diagnosis", "diagnose"]
@@ -74,8 +76,12 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
     say(f"{noise.describe()}")
     say(f"fitting the base model ({len(base_free)} free parameters) to {len(problem.observed)} observations")
     base = sel.fit_for_diagnosis(problem, base_free)
+    smooth = smooth_part(problem)
+    if smooth is not None:
+        say(f"fitting it again, first on the smooth part of the data ({len(smooth.observed)} observations)")
+        base = best_of(base, staged_fit(problem, smooth, base_free, {}, sel.fit_for_diagnosis)[0])
     base_problem = problem.with_values(dict(zip(base.names, base.values)))
-    anchors = sel.anchors(base_problem, base, base_free)
+    anchors = sel.anchors(base_problem, base, base_free, problem.initial([p.name for p in base_free]))
 
     say(f"screening {len(cands)} candidates ({sum(c.is_release for c in cands)} released parameters) "
         "at their trial sizes")
@@ -90,7 +96,7 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
     for k, c in enumerate(order, 1):
         say(f"refitting with {c.name} ({k}/{len(order)})")
         beat = min((2.0 * f.cost for f, _ in fits.values()), default=float("inf"))
-        fits[c.name] = sel.refit_candidate(base_problem, base_free, c, screens[c.name], beat)
+        fits[c.name] = sel.refit_candidate(base_problem, base_free, c, screens[c.name], beat, smooth)
     best_fit = min((f for f, _ in fits.values()), key=lambda f: f.cost, default=None)
     better = sel.restart_base(problem, base, base_free, [best_fit] if best_fit is not None else [])
     if better is not base:
@@ -107,12 +113,31 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
         sigma2 = 1.0
     base_chi2 = sel.chi2_of(base, problem, sigma2)
     base_aic = base_chi2 + 2 * len(base_free)
-    refits = {c.name: sel.evaluate(base_problem, base, base_free, c, fits[c.name][0], fits[c.name][1], res, sigma2,
-                                   alpha) for c in order}
+    on_base = (None, base_chi2, len(base_free))
+    refits = {c.name: sel.evaluate(base_problem, c, *fits[c.name], res, sigma2, alpha, (*on_base, c.params))
+              for c in order}
     sel.adjust(list(refits.values()))
+    nuisance = nz.significant_releases(list(refits.values()), alpha, base_aic)
+    if nuisance:
+        released = [r.candidate for r in nuisance]
+        say(f"refitting every effect with {', '.join(c.name for c in released)} free too")
+        together = nuisance[0]
+        if len(released) > 1:
+            c = nz.combined(None, released)
+            r, prob = nz.fit_with_releases(base_problem, base_free, nuisance, c)
+            together = refits[c.name] = sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_base, c.params))
+            sel.adjust([r for r in refits.values() if r.against is None])
+        on_releases = (together.name, together.chi2, together.n_params)
+        combos = []
+        for e in (c for c in order if not c.is_release):
+            c = nz.combined(e, released)
+            r, prob = nz.fit_with_releases(base_problem, base_free, [refits[e.name]] + nuisance, c)
+            combos.append(sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_releases, e.params)))
+        sel.adjust(combos)
+        refits |= {r.name: r for r in combos}
     verdict = sel.verdict(res, base_chi2, base_aic, list(refits.values()), noise, units, alpha)
     if verdict["ambiguous"]:
-        rivals = {e["name"]: refits[e["name"]] for e in verdict["ambiguous"][:2]}
+        rivals = {e["name"]: refits[e["model"]] for e in verdict["ambiguous"][:2]}
         say(f"looking for the measurement that tells {' and '.join(rivals)} apart")
         exp = discriminating_experiment(kind, problem, {n: r.problem.model_with(r.fit.names, r.fit.values)
                                                         for n, r in rivals.items() if not r.problem.custom_values})
@@ -122,19 +147,20 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
                                    f"({' vs '.join(f'{v:.4g}' for v in exp['predictions'].values())} {exp['unit']})")
     say(verdict["message"])
 
-    adj = holm([s.p_value for s in scores]) if scores else []
+    adj = dict(zip([c.name for c in cands], holm([s.p_value for s in scores]))) if scores else {}
+    raw = {c.name: s for c, s in zip(cands, scores)}
     ranking = []
-    for c in sorted(cands, key=lambda c: refits[c.name].aic):
-        i = cands.index(c)
-        r = refits[c.name]
+    for r in sorted(refits.values(), key=lambda r: r.aic):
+        c, score = r.candidate, raw.get(r.name)
         ranking.append({
-            "candidate": c.name, "kind": c.kind, "effect": c.name, "description": c.description,
-            "score": scores[i].statistic, "p_value": adj[i], "p_value_raw": scores[i].p_value,
-            "screen_chi2_drop": drop[c.name],
+            "candidate": c.name, "kind": c.kind, "effect": c.hypothesis, "hypothesis": c.hypothesis,
+            "released": [p.name for p in c.released()], "description": c.description,
+            "score": None if score is None else score.statistic, "p_value": adj.get(c.name),
+            "p_value_raw": None if score is None else score.p_value, "screen_chi2_drop": drop.get(c.name),
             "refit": {"rms": r.residuals["rms"], "chi2_per_dof": r.chi2_per_dof if noise.known else None,
                       "delta_aic": r.aic - base_aic, "lr_p_value": r.lr_p_value_adjusted,
                       "params": r.params, "stderr": r.stderr, "units": {k: units.get(k, "") for k in r.params},
-                      "adequate": r.adequate, "explained_share": r.explained_share},
+                      "adequate": r.adequate, "explained_share": r.explained_share, "against": r.against},
         })
     baseline = {k: res[k] for k in ("rms", "chi2_per_dof", "p_value", "adequate", "runs_p_value",
                                      "lag1_autocorrelation", "autocorrelation_p_value", "chi2", "dof", "n")}

@@ -20,6 +20,7 @@ from jetcore.diagnose.regions import residual_analysis
 from jetcore.diagnose.screen import Screen, Start, linearisation_of_fit, linearise, screen
 from jetcore.diagnose.statistics import holm, scipy_stats
 from jetcore.fit.engine import FitResult, fit
+from jetcore.fit.staged import staged_fit
 from jetcore.models import registry
 
 __all__ = ["Refit", "FIT_BUDGET", "FIT_TOL", "MIN_EXPLAINED_SHARE", "DECISIVE_AIC", "fit_for_diagnosis",
@@ -49,7 +50,7 @@ def fmt(v) -> str:
 
 @dataclass
 class Refit:
-    """A candidate's refit and its evidence against the base fit."""
+    """A candidate's refit and its evidence against the model it extends (``against``)."""
 
     candidate: Candidate
     fit: FitResult
@@ -62,6 +63,9 @@ class Refit:
     explained_share: Optional[float]
     residuals: dict = field(default_factory=dict)
     lr_p_value_adjusted: float = 1.0
+    #: The model the tests compare it with: None for the base fit, else the name of the
+    #: releases-only candidate that an effect was refitted on top of (diagnose.nuisance).
+    against: Optional[str] = None
 
     @property
     def name(self) -> str:
@@ -99,12 +103,13 @@ def fit_for_diagnosis(problem, free, fine_only: bool = False) -> FitResult:
     return fit(problem, free, fd_step=steps, max_calls=FIT_BUDGET, tol=FIT_TOL)
 
 
-def anchors(problem, base: FitResult, base_free) -> list:
-    """The base model linearised at its fit and, when the fit moved, at its start (the base fit
-    may have bent its parameters to mimic the missing physics; the truth may lie nearer the start)."""
+def anchors(problem, base: FitResult, base_free, start: Sequence[float]) -> list:
+    """The base model linearised at its fit and, when the fit moved, at ``start``, the model's
+    own values (the base fit may have bent its parameters to mimic the missing physics; the truth
+    may lie nearer the start)."""
     out = [linearisation_of_fit(problem, base_free, base)]
-    if any(abs(a - b) > 1e-12 * max(abs(a), 1.0) for a, b in zip(base.initial_values, base.values)):
-        out.append(linearise(problem, base_free, base.initial_values))
+    if any(abs(a - b) > 1e-12 * max(abs(a), 1.0) for a, b in zip(start, base.values)):
+        out.append(linearise(problem, base_free, start))
     return [lin for lin in out if lin is not None]
 
 
@@ -133,11 +138,13 @@ def start_effects_in_model(problem, free, with_list):
     return problem.with_values(start)
 
 
-def refit_candidate(problem, base_free, candidate: Candidate, sc: Screen, beat: float = float("inf")):
+def refit_candidate(problem, base_free, candidate: Candidate, sc: Screen, beat: float = float("inf"),
+                    smooth=None):
     """Fit with the candidate free together with the base set, from the screen's best start at
     each anchor; the lowest cost counts. A second start runs only when its screened chi^2 could
     still beat both this candidate's first fit and ``beat`` (the best any candidate reached).
-    Returns (fit, the problem it started from)."""
+    With ``smooth`` (the problem on the smooth part of the data, :mod:`jetcore.fit.staged`) a
+    staged start runs too. Returns (fit, the problem it started from)."""
     free = list(base_free) + candidate.free()
     starts = sc.best_starts(2) or [Start(float("inf"), {p.name: _start_of(p) for p in candidate.params}, 0)]
     best = None
@@ -147,6 +154,11 @@ def refit_candidate(problem, base_free, candidate: Candidate, sc: Screen, beat: 
         prob = problem.with_values(st.values)
         r = fit_for_diagnosis(prob, free)
         if best is None or r.cost < best[0].cost:
+            best = (r, prob)
+    if smooth is not None:  # from the model's own values (the last anchor), not the bent base fit
+        r, prob, _ = staged_fit(problem, smooth, free, max(starts, key=lambda st: st.anchor).values,
+                                fit_for_diagnosis)
+        if r.cost < best[0].cost:
             best = (r, prob)
     return best
 
@@ -176,23 +188,26 @@ def chi2_of(fit_result: FitResult, problem, sigma2: float) -> float:
     return float(np.sum((fit_result.predicted - problem.observed) ** 2) / sigma2)
 
 
-def evaluate(problem, base: FitResult, base_free, c: Candidate, r: FitResult, prob, base_res: dict,
-             sigma2: float, alpha: float) -> Refit:
-    """The evidence of candidate ``c``'s refit ``r`` (started from ``prob``) against the base fit:
-    a likelihood-ratio test (chi-bar-squared where the null value is a bound), AIC, the share of
-    the base fit's excess chi^2 it explains, and its residual analysis."""
+def evaluate(problem, c: Candidate, r: FitResult, prob, base_res: dict, sigma2: float, alpha: float,
+             against: tuple) -> Refit:
+    """The evidence of candidate ``c``'s refit ``r`` (started from ``prob``) against the model
+    it extends, ``against`` = (its name or None for the base fit, its chi^2, its number of free
+    parameters, the parameters ``c`` adds): a likelihood-ratio test of those (chi-bar-squared
+    where a single null value is a bound), AIC, the share of that model's excess chi^2 it
+    explains, and its residual analysis."""
+    name, chi2_ref, k_ref, added = against
     n = base_res["n"]
-    k_b, k_c = len(base_free), len(base_free) + len(c.params)
-    chi2_b, chi2_c = chi2_of(base, problem, sigma2), chi2_of(r, problem, sigma2)
-    lr = max(chi2_b - chi2_c, 0.0)
-    p_lr = float(scipy_stats().chi2.sf(lr, len(c.params)))
-    if len(c.params) == 1 and c.params[0].one_sided:
+    k_c = k_ref + len(added)
+    chi2_c = chi2_of(r, problem, sigma2)
+    lr = max(chi2_ref - chi2_c, 0.0)
+    p_lr = float(scipy_stats().chi2.sf(lr, len(added)))
+    if len(added) == 1 and added[0].one_sided:
         p_lr *= 0.5  # chi-bar-squared: the null value is on the boundary
-    excess = chi2_b - (n - k_b)
-    share = float(np.clip((chi2_b - chi2_c) / excess, 0.0, 1.0)) if problem.std is not None and excess > 0 else None
+    excess = chi2_ref - (n - k_ref)
+    share = float(np.clip((chi2_ref - chi2_c) / excess, 0.0, 1.0)) if problem.std is not None and excess > 0 else None
     res = residual_analysis(prob, r.predicted, k_c, alpha)
     return Refit(candidate=c, fit=r, problem=prob, chi2=chi2_c, n_params=k_c, aic=chi2_c + 2 * k_c,
-                 lr_statistic=float(lr), lr_p_value=p_lr, explained_share=share, residuals=res)
+                 lr_statistic=float(lr), lr_p_value=p_lr, explained_share=share, residuals=res, against=name)
 
 
 def adjust(refits: Sequence[Refit]) -> None:
@@ -201,35 +216,66 @@ def adjust(refits: Sequence[Refit]) -> None:
         r.lr_p_value_adjusted = p
 
 
-def _size_text(r: Refit, units: dict) -> str:
-    parts = []
-    for k, v in r.params.items():
-        se = r.stderr.get(k)
-        unit = units.get(k, "")
-        unit = "" if unit in ("1", "-", "") else f" {unit}"
-        parts.append(f"{k} = {v:.4g}{unit}" + ("" if se is None or not np.isfinite(se) else f" +- {se:.2g}{unit}"))
-    return ", ".join(parts)
+def _value_text(name: str, value: float, stderr, unit: str) -> str:
+    unit = "" if unit in ("1", "-", "") else f" {unit}"
+    se = "" if stderr is None or not np.isfinite(stderr) else f" +- {stderr:.2g}{unit}"
+    return f"{name} = {value:.4g}{unit}{se}"
+
+
+def _size_text(r: Refit, units: dict, names: Optional[Sequence[str]] = None) -> str:
+    """``name = value +- stderr unit`` of ``names`` (default: the candidate's parameters)."""
+    names = r.candidate.param_names if names is None else names
+    return ", ".join(_value_text(k, r.fit.params[k], r.fit.stderrs.get(k), units.get(k, "")) for k in names)
+
+
+def _changes(r: Refit, units: dict) -> list:
+    """The released fixed parameters of ``r``'s model: {name, unit, default, fitted, stderr}."""
+    return [{"name": p.name, "unit": units.get(p.name, p.unit), "default": p.null,
+             "fitted": r.fit.params[p.name], "stderr": r.fit.stderrs.get(p.name)} for p in r.candidate.released()]
+
+
+def _changes_text(changes: list) -> str:
+    return ", ".join(f"{_value_text(c['name'], c['fitted'], c['stderr'], c['unit'])} (model: {c['default']:.4g})"
+                     for c in changes)
 
 
 def rival_entry(r: Refit, units: dict) -> dict:
-    """A candidate as the verdict lists it: name, kind, chi2_per_dof, AIC, fitted sizes with units."""
-    return {"name": r.name, "kind": r.candidate.kind, "chi2_per_dof": r.chi2_per_dof, "aic": r.aic,
-            "params": {k: {"value": v, "unit": units.get(k, ""), "stderr": r.stderr.get(k)} for k, v in r.params.items()},
+    """A hypothesis as the verdict lists it: its name (the effect, or the released parameters),
+    the candidate model behind it, chi2_per_dof, AIC, fitted sizes with units."""
+    return {"name": r.candidate.hypothesis or r.name, "model": r.name, "kind": r.candidate.kind,
+            "chi2_per_dof": r.chi2_per_dof, "aic": r.aic,
+            "params": {k: {"value": v, "unit": units.get(k, ""), "stderr": r.fit.stderrs.get(k)}
+                       for k, v in r.fit.params.items() if k in r.candidate.param_names},
             "description": _size_text(r, units)}
+
+
+def best_per_hypothesis(refits: Sequence[Refit]) -> dict:
+    """{hypothesis: its lowest-AIC refit}; the hypothesis None ("no effect is missing") holds
+    the releases."""
+    out = {}
+    for r in refits:
+        h = r.candidate.hypothesis
+        if h not in out or r.aic < out[h].aic:
+            out[h] = r
+    return out
 
 
 def verdict(base_res: dict, base_chi2: float, base_aic: float, refits: Sequence[Refit], noise, units: dict,
             alpha: float) -> dict:
-    """The verdict (docs/diagnosis.md, "The verdict"); the pipeline adds the discriminating
-    experiment of an ambiguous one."""
+    """The verdict (docs/diagnosis.md, "The verdict"): the hypotheses (each effect, and "no
+    effect, a fixed parameter differs") compete at their best fits; one is named only when it
+    beats every other by :data:`DECISIVE_AIC`. The pipeline adds the discriminating experiment
+    of an ambiguous one."""
     known = noise.known
     before = fmt(base_res["chi2_per_dof"]) if known else "n/a"
     out = {"missing_effect": None, "adequate_after": None, "parameter_changes": [], "ambiguous": [],
            "discriminating_experiment": None, "noise": noise.to_dict(), "decisive_aic": DECISIVE_AIC}
-    best = min(refits, key=lambda r: r.aic) if refits else None
-    significant = best is not None and best.lr_p_value_adjusted < alpha and best.aic < base_aic
+    # A refit counts when what it adds is significant over the model it extends (an effect on
+    # top of released parameters over those releases alone) and it beats the base fit's AIC.
+    counted = [r for r in refits if r.lr_p_value_adjusted < alpha and r.aic < base_aic]
+    best = min(counted, key=lambda r: r.aic) if counted else None
     explains = best is not None and (best.explained_share is None or best.explained_share >= MIN_EXPLAINED_SHARE)
-    if not significant:
+    if best is None:
         if not known:
             out["message"] = ("no candidate improves the fit significantly; the noise is unknown, so whether the "
                               "model is adequate cannot be judged (give a std column or replicates)")
@@ -243,30 +289,32 @@ def verdict(base_res: dict, base_chi2: float, base_aic: float, refits: Sequence[
         return out
     if not explains:
         out["adequate_after"] = False
+        of = "the excess chi2" if best.against is None else f"the excess chi2 left with {best.against}"
         out["message"] = (f"misfit not explained by the catalogue: the best candidate ({best.name}) improves the fit "
-                          f"significantly but explains only {100 * (best.explained_share or 0):.0f}% of the excess chi2")
+                          f"significantly but explains only {100 * (best.explained_share or 0):.0f}% of {of}")
         return out
-    rivals = sorted([r for r in refits if r is not best and r.aic - best.aic < DECISIVE_AIC], key=lambda r: r.aic)
+    rivals = sorted([r for h, r in best_per_hypothesis(counted).items()
+                     if h != best.candidate.hypothesis and r.aic - best.aic < DECISIVE_AIC], key=lambda r: r.aic)
     after = fmt(best.chi2_per_dof) if known else "n/a"
     out["adequate_after"] = bool(best.adequate) if known else None
     if rivals:
         out["ambiguous"] = [rival_entry(r, units) for r in [best] + rivals]
-        names = " or ".join(r.name for r in [best] + rivals[:2]) + (" (or others)" if len(rivals) > 2 else "")
+        names = " or ".join(e["name"] for e in out["ambiguous"][:3]) + (" (or others)" if len(rivals) > 2 else "")
         out["message"] = (f"ambiguous: {names} fit about equally well (AIC within {DECISIVE_AIC:g}; chi2/dof "
                           f"{before} -> {after}); these data cannot tell them apart")
         return out
-    sizes = _size_text(best, units)
     state = ("with it the model is consistent with the noise" if best.adequate else
              "it removes only part of the misfit; diagnose again with it in the model") if known else \
         "the noise is unknown, so adequacy cannot be judged"
-    if best.candidate.is_release:
-        p = best.candidate.params[0]
-        fitted = best.params[p.name]
-        out["parameter_changes"] = [{"name": p.name, "unit": units.get(p.name, p.unit), "default": p.null,
-                                     "fitted": fitted, "stderr": best.stderr.get(p.name)}]
-        out["message"] = (f"no effect is missing: the fixed parameter {sizes} differs from its value "
-                          f"{p.null:.4g} (chi2/dof {before} -> {after}); {state}")
+    out["parameter_changes"] = _changes(best, units)
+    changed = _changes_text(out["parameter_changes"])
+    if best.candidate.hypothesis is None:
+        out["message"] = (f"no effect is missing: fixed parameters differ from the model's: {changed} "
+                          f"(chi2/dof {before} -> {after}); {state}")
         return out
-    out["missing_effect"] = best.name
-    out["message"] = f"missing effect: {best.name} ({sizes}); {state} (chi2/dof {before} -> {after})"
+    out["missing_effect"] = best.candidate.hypothesis
+    sizes = _size_text(best, units, [p.name for p in best.candidate.effect.params])
+    also = f"; fixed parameters differ too: {changed}" if changed else ""
+    out["message"] = (f"missing effect: {best.candidate.hypothesis} ({sizes}){also}; {state} "
+                      f"(chi2/dof {before} -> {after})")
     return out

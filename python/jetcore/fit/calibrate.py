@@ -12,6 +12,7 @@ settings are the model's (its kind's ``fit_settings``, chosen from the model's n
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional, Sequence, Union
@@ -23,6 +24,7 @@ from jetcore.data.table import Measurements
 from jetcore.fit.compare import Comparison, check_data, comparison
 from jetcore.fit.engine import FitResult, fit
 from jetcore.fit.parameters import Parameter
+from jetcore.fit.staged import smooth_part, staged_fit
 from jetcore.models import registry
 
 __all__ = ["CalibrationReport", "calibrate_model", "free_parameters", "parse_free",
@@ -218,6 +220,28 @@ class CalibrationReport:
         return comparison_figure(sections, path)
 
 
+def _with_staged(problem, smooth, free, direct: FitResult, max_calls, progress, settings) -> FitResult:
+    """The better of ``direct`` and a staged fit from the same start; the result keeps the
+    start's values and predictions, and counts the model calls and time of both."""
+    settings = {k: v for k, v in settings.items() if k != "start_spread"}
+    done = [direct.n_model_calls]  # progress counts the calls of every fit in one sequence
+
+    def one(prob, fr):
+        report = None if progress is None else (lambda calls, cost: progress(done[0] + calls, cost))
+        r = fit(prob, fr, max_calls=max_calls, progress=report, **settings)
+        done[0] += r.n_model_calls
+        return r
+
+    staged, _, first = staged_fit(problem, smooth, free, {}, one)
+    calls = direct.n_model_calls + first.n_model_calls + staged.n_model_calls
+    seconds = direct.seconds + first.seconds + staged.seconds
+    starts = direct.starts + [{"x0": "staged", "cost": staged.cost, "x": staged.values.tolist()}]
+    best = staged if staged.cost < direct.cost else direct
+    return dataclasses.replace(best, initial_values=direct.initial_values, initial_predicted=direct.initial_predicted,
+                               n_model_calls=calls, seconds=seconds, starts=starts,
+                               interrupted=first.interrupted or staged.interrupted)
+
+
 def calibrate_model(
     model,
     data: Measurements,
@@ -234,6 +258,7 @@ def calibrate_model(
     progress: Optional[Callable[[int, float], None]] = None,
     zone_boundary_ms: Optional[float] = None,
     time_windows_ms: Optional[Sequence[float]] = None,
+    staged: bool = True,
     **problem_options,
 ) -> CalibrationReport:
     """Fit ``free`` parameters of ``model`` to ``data`` and evaluate the fit.
@@ -247,8 +272,10 @@ def calibrate_model(
     ``progress(calls, cost)`` is called after every model call; Ctrl-C (KeyboardInterrupt) ends
     the fit with the best point so far (``report.interrupted``). ``validate``: other
     measurements of the same model to score the fitted model on (e.g. fit at 9 bar, validate at
-    8 and 10 bar). ``problem_options`` go to the model's prediction problem (``integrator``,
-    ``rtol``, ``friction``, ``custom``).
+    8 and 10 bar). ``staged``: where the model has a smooth part of the data (the gas chart past
+    its bounce zone), also fit there first and then on all the data, and keep the better fit
+    (:mod:`jetcore.fit.staged`). ``problem_options`` go to the model's prediction problem
+    (``integrator``, ``rtol``, ``friction``, ``custom``).
     """
     kind = check_data(model, data)
     if validate is not None:
@@ -272,6 +299,9 @@ def calibrate_model(
         raise ValueError(f"cannot free {', '.join(names)} together: {err}") from None
     result = fit(problem, free, method=method, starts=starts, seed=seed, max_calls=max_calls,
                  progress=progress, **settings)
+    smooth = smooth_part(problem) if staged and method == "least_squares" and not result.interrupted else None
+    if smooth is not None:
+        result = _with_staged(problem, smooth, free, result, max_calls, progress, settings)
     fitted = problem.model_with(names, result.values)
     custom_values = {n: v for n, v in result.params.items() if n in problem.custom_values}
     n_free = len(free)

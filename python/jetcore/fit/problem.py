@@ -198,6 +198,17 @@ class ModelProblem:
         p.std = p._std_estimate = np.asarray(std, dtype=float)
         return p
 
+    def restricted(self, experiments: Sequence[str]) -> "ModelProblem":
+        """The same problem on some of its experiments only (an estimated std kept: it is one
+        per quantity)."""
+        p = type(self)(self.model, self.data.subset(experiments=experiments), custom=self.custom,
+                       integrator=self.integrator, rtol=self.rtol, parallel=self.parallel, **self.options)
+        p.custom_values.update(self.custom_values)
+        if self._std_estimate is not None:
+            by_quantity = dict(zip(self.quantity, self._std_estimate))
+            p.std = p._std_estimate = np.array([by_quantity[q] for q in p.quantity], dtype=float)
+        return p
+
     def with_values(self, values: Mapping[str, float]) -> "ModelProblem":
         """The problem with some parameters set: model parameters through the model, the
         user-defined ones in the problem's own table."""

@@ -229,6 +229,12 @@ class ModelKind(ABC):
                 known.setdefault(p.name, p.free())
         return known
 
+    def smooth_experiments(self, data) -> Optional[List[str]]:
+        """The experiments of ``data`` that form its smooth part, where a fit's objective has no
+        near-chaotic zone; None when the model has no such zone or too little data lies there.
+        A diagnosis fits there first, then on all the data (docs/diagnosis.md, "Refits")."""
+        return None
+
     def measured_quantities(self) -> List[str]:
         """The quantities the model predicts (inputs excluded)."""
         return [q for q, spec in self.quantities.items() if not spec.is_input]

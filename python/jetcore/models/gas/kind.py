@@ -142,6 +142,17 @@ class GasKind(ModelKind):
             raise TypeError(f"a gas-injector table needs a GasInjector, got {type(model).__name__}")
         return GasProblem(model, data, **options)
 
+    def smooth_experiments(self, data) -> Optional[List[str]]:
+        """The pulses past the bounce zone (injection time >= the zone boundary), where the mass
+        grows smoothly with the injection time; None when they hold fewer than a quarter of the
+        rows (or fewer than 10), or all of them."""
+        frame = data.frame
+        keep = frame["injection_time_ms"].to_numpy(dtype=float) >= self.zone_boundary_ms
+        n = int(keep.sum())
+        if not max(10, len(keep) / 4) <= n < len(keep):
+            return None
+        return list(dict.fromkeys(frame["experiment"][keep]))
+
     def prepare_for_fit(self, model: GasInjector, free: Sequence) -> GasInjector:
         """A physical-form model with dimensionless free groups becomes the same model in the
         dimensionless form, where freeing gamma2-, Theta-, lambda2- ties the "+" set."""
