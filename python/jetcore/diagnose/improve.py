@@ -16,6 +16,7 @@ from jetcore.diagnose.statistics import ALPHA
 from jetcore.fit.compare import check_data
 from jetcore.fit.engine import FitResult
 from jetcore.fit.metrics import breakdown
+from jetcore.fit.staged import smooth_part
 
 __all__ = ["Improvement", "add_effect"]
 
@@ -60,11 +61,13 @@ def add_effect(model, data, effect: str, *, with_effects: Sequence[str] = (), fr
                         free_names=[p.name for p in base_free])
     problem = kind.problem(model, data, custom=custom, **(problem_kw or {}))
     problem = sel.start_effects_in_model(with_std(problem, estimate_noise(problem)), free, with_list)
+    smooth = smooth_part(problem)
     say(f"fitting without {effect}")
-    before = sel.fit_for_diagnosis(problem, base_free)
+    before = sel.fit_base(problem, base_free, smooth)
     say(f"fitting with {effect}")
     fitted = problem.with_values(dict(zip(before.names, before.values)))
-    after, prob_with = sel.refit_candidate(fitted, base_free, new, screen(fitted, sel.anchors(fitted, before, base_free), new))
+    anchors = sel.anchors(fitted, before, base_free, problem.initial([p.name for p in base_free]))
+    after, prob_with = sel.refit_candidate(fitted, base_free, new, screen(fitted, anchors, new), smooth)
     before = sel.restart_base(problem, before, base_free, [after])  # the error must fall by the effect alone
     res_b = residual_analysis(problem, before.predicted, len(base_free), alpha)
     res_a = residual_analysis(prob_with, after.predicted, len(base_free) + len(new.params), alpha)

@@ -5,6 +5,8 @@ verdict, and for an ambiguous verdict the measurement that would tell the rivals
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from typing import Callable, Optional, Sequence
 
@@ -21,7 +23,7 @@ from jetcore.diagnose.screen import ScoreResult, score_test, screen_all
 from jetcore.diagnose.statistics import ALPHA, holm
 from jetcore.fit.compare import check_data
 from jetcore.fit.engine import FitResult
-from jetcore.fit.staged import best_of, smooth_part, staged_fit
+from jetcore.fit.staged import smooth_part
 from jetcore.fit.parameters import Parameter
 
 __all__ = ["Diagnosis", "diagnose"]
@@ -46,6 +48,19 @@ class Diagnosis:
     def to_dict(self) -> dict:
         """The JSON contract of ``jetcore diagnose --json``: baseline, ranking, verdict."""
         return json_safe({"baseline": self.baseline, "ranking": self.ranking, "verdict": self.verdict})
+
+
+def in_parallel(tasks: Sequence[Callable], progress: Callable[[int, int], None]) -> list:
+    """Run independent fits on threads (the model releases the GIL, so single-set calls of two
+    fits overlap on two cores); results in the order of ``tasks``, so the same as serial."""
+    workers = max(1, min(len(tasks), os.cpu_count() or 1))
+    out = [None] * len(tasks)
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        futures = {pool.submit(t): i for i, t in enumerate(tasks)}
+        for k, f in enumerate(as_completed(futures), 1):
+            out[futures[f]] = f.result()
+            progress(k, len(tasks))
+    return out
 
 
 def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optional[Sequence[str]] = None,
@@ -75,11 +90,10 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
 
     say(f"{noise.describe()}")
     say(f"fitting the base model ({len(base_free)} free parameters) to {len(problem.observed)} observations")
-    base = sel.fit_for_diagnosis(problem, base_free)
     smooth = smooth_part(problem)
     if smooth is not None:
-        say(f"fitting it again, first on the smooth part of the data ({len(smooth.observed)} observations)")
-        base = best_of(base, staged_fit(problem, smooth, base_free, {}, sel.fit_for_diagnosis)[0])
+        say(f"  and staged: first on the smooth part of the data ({len(smooth.observed)} observations)")
+    base = sel.fit_base(problem, base_free, smooth)
     base_problem = problem.with_values(dict(zip(base.names, base.values)))
     anchors = sel.anchors(base_problem, base, base_free, problem.initial([p.name for p in base_free]))
 
@@ -92,11 +106,10 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
             else 0.0 for c in cands}
     order = sorted(cands, key=lambda c: screens[c.name].approx_chi2)
 
-    fits = {}
-    for k, c in enumerate(order, 1):
-        say(f"refitting with {c.name} ({k}/{len(order)})")
-        beat = min((2.0 * f.cost for f, _ in fits.values()), default=float("inf"))
-        fits[c.name] = sel.refit_candidate(base_problem, base_free, c, screens[c.name], beat, smooth)
+    say(f"refitting every candidate ({len(order)}) with the base set free")
+    fits = dict(zip([c.name for c in order], in_parallel(
+        [lambda c=c: sel.refit_candidate(base_problem, base_free, c, screens[c.name], smooth) for c in order],
+        lambda k, n: say(f"refitted {k}/{n}"))))
     best_fit = min((f for f, _ in fits.values()), key=lambda f: f.cost, default=None)
     better = sel.restart_base(problem, base, base_free, [best_fit] if best_fit is not None else [])
     if better is not base:
@@ -128,11 +141,12 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
             together = refits[c.name] = sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_base, c.params))
             sel.adjust([r for r in refits.values() if r.against is None])
         on_releases = (together.name, together.chi2, together.n_params)
-        combos = []
-        for e in (c for c in order if not c.is_release):
-            c = nz.combined(e, released)
-            r, prob = nz.fit_with_releases(base_problem, base_free, [refits[e.name]] + nuisance, c)
-            combos.append(sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_releases, e.params)))
+        effects = [c for c in order if not c.is_release]
+        combined = [nz.combined(e, released) for e in effects]
+        done = in_parallel([lambda e=e, c=c: nz.fit_with_releases(base_problem, base_free, [refits[e.name]] + nuisance, c)
+                            for e, c in zip(effects, combined)], lambda k, n: say(f"refitted {k}/{n}"))
+        combos = [sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_releases, e.params))
+                  for e, c, (r, prob) in zip(effects, combined, done)]
         sel.adjust(combos)
         refits |= {r.name: r for r in combos}
     verdict = sel.verdict(res, base_chi2, base_aic, list(refits.values()), noise, units, alpha)

@@ -20,10 +20,10 @@ from jetcore.diagnose.regions import residual_analysis
 from jetcore.diagnose.screen import Screen, Start, linearisation_of_fit, linearise, screen
 from jetcore.diagnose.statistics import holm, scipy_stats
 from jetcore.fit.engine import FitResult, fit
-from jetcore.fit.staged import staged_fit
+from jetcore.fit.staged import best_of, staged_fit
 from jetcore.models import registry
 
-__all__ = ["Refit", "FIT_BUDGET", "FIT_TOL", "MIN_EXPLAINED_SHARE", "DECISIVE_AIC", "fit_for_diagnosis",
+__all__ = ["Refit", "FIT_BUDGET", "FIT_TOL", "MIN_EXPLAINED_SHARE", "DECISIVE_AIC", "fit_for_diagnosis", "fit_base",
            "refit_candidate", "restart_base", "evaluate", "adjust", "anchors", "start_effects_in_model", "verdict",
            "fmt"]
 
@@ -103,6 +103,15 @@ def fit_for_diagnosis(problem, free, fine_only: bool = False) -> FitResult:
     return fit(problem, free, fd_step=steps, max_calls=FIT_BUDGET, tol=FIT_TOL)
 
 
+def fit_base(problem, base_free, smooth=None) -> FitResult:
+    """The base fit of a diagnosis: directly, and with ``smooth`` (the problem on the smooth
+    part of the data, :mod:`jetcore.fit.staged`) also staged; the lower cost counts."""
+    base = fit_for_diagnosis(problem, base_free)
+    if smooth is None:
+        return base
+    return best_of(base, staged_fit(problem, smooth, base_free, {}, fit_for_diagnosis)[0])
+
+
 def anchors(problem, base: FitResult, base_free, start: Sequence[float]) -> list:
     """The base model linearised at its fit and, when the fit moved, at ``start``, the model's
     own values (the base fit may have bent its parameters to mimic the missing physics; the truth
@@ -138,18 +147,17 @@ def start_effects_in_model(problem, free, with_list):
     return problem.with_values(start)
 
 
-def refit_candidate(problem, base_free, candidate: Candidate, sc: Screen, beat: float = float("inf"),
-                    smooth=None):
+def refit_candidate(problem, base_free, candidate: Candidate, sc: Screen, smooth=None):
     """Fit with the candidate free together with the base set, from the screen's best start at
     each anchor; the lowest cost counts. A second start runs only when its screened chi^2 could
-    still beat both this candidate's first fit and ``beat`` (the best any candidate reached).
+    still beat this candidate's first fit (within a factor 2: the screen is a rough guide).
     With ``smooth`` (the problem on the smooth part of the data, :mod:`jetcore.fit.staged`) a
     staged start runs too. Returns (fit, the problem it started from)."""
     free = list(base_free) + candidate.free()
     starts = sc.best_starts(2) or [Start(float("inf"), {p.name: _start_of(p) for p in candidate.params}, 0)]
     best = None
     for st in starts:
-        if best is not None and st.approx_chi2 >= min(beat, 2.0 * best[0].cost):
+        if best is not None and st.approx_chi2 >= 2.0 * best[0].cost:
             break
         prob = problem.with_values(st.values)
         r = fit_for_diagnosis(prob, free)
