@@ -50,6 +50,16 @@ def test_steady_state_closed_form_matches_a_long_pulse():
     assert s["steady_jet_speed_m_s"] == pytest.approx(closed["jet_speed_m_s"], rel=2e-3)
 
 
+@pytest.mark.parametrize("voltage", [1e300, -1.0, 2e4])
+def test_the_steady_state_takes_the_voltages_a_step_takes(voltage):
+    """The closed form is bounded like a step's voltage ([0, 10000] V: a forward push)."""
+    with pytest.raises(ValueError) as info:
+        JetInjector().steady_state(voltage)
+    msg = str(info.value)
+    assert msg.startswith("steady-state voltage = ") and "outside the allowed range [0, 10000] V" in msg
+    assert len(msg) < 100, msg
+
+
 def test_energy_budget_closes():
     r = JetInjector().simulate(energy=True, rtol=1e-9)
     e = r.energy
@@ -139,10 +149,12 @@ def test_params_round_trip_and_effects():
 @pytest.mark.parametrize(
     "kw,exc,words",
     [
-        ({"coil_mass_kg": -0.06}, ValueError, ["coil_mass_kg", "-0.06", "(0, inf)"]),
-        ({"orifice_radius_m": -1e-6}, ValueError, ["orifice_radius_m", "(0, inf)"]),
+        ({"coil_mass_kg": -0.06}, ValueError, ["coil_mass_kg", "-0.06", "(0, 10]"]),
+        ({"orifice_radius_m": -1e-6}, ValueError, ["orifice_radius_m", "(0, 0.1]"]),
         ({"orifice_radius_m": 5e-3}, ValueError, ["A_o < A_p"]),
-        ({"breakaway_ratio": 0.5}, ValueError, ["breakaway_ratio", "[1, inf)"]),
+        ({"breakaway_ratio": 0.5}, ValueError, ["breakaway_ratio", "[1, 10]"]),
+        ({"breakaway_ratio": 1e300}, ValueError, ["breakaway_ratio = 1e+300 is outside the allowed range [1, 10]"]),
+        ({"bulk_modulus_Pa": 1e13}, ValueError, ["bulk_modulus_Pa = 1e+13", "(0, 1e+12]"]),
         ({"discharge_loss": 0.7}, ValueError, ["discharge_loss", "[0, 0.5]"]),
         ({"tip_stiffness_N_m": float("nan")}, ValueError, ["tip_stiffness_N_m", "NaN"]),
         ({"no_such": 1.0}, ValueError, ["no_such", "known"]),
@@ -160,6 +172,7 @@ def test_bad_parameters(kw, exc, words):
     "kw,exc,words",
     [
         ({"voltage": 2e4}, ValueError, ["step voltage", "allowed range"]),
+        ({"voltage": 1e300}, ValueError, ["step voltage = 1e+300 V is outside the allowed range [-10000, 10000] V"]),
         ({"voltage": "high"}, TypeError, ["voltage"]),
         ({"duration_ms": -1.0}, ValueError, ["duration"]),
         ({"t_end_ms": -5.0}, ValueError, ["t_end"]),

@@ -54,9 +54,11 @@ def parameters_markdown(model: str, form: str = "fit") -> str:
     rows = parameter_rows(model, form)
     if form == "fit":
         return markdown_table(
-            ["name", "symbol", "unit", "default", "plausible range", "fitted by default", "suspect", "meaning, source"],
+            ["name", "symbol", "unit", "default", "plausible range", "allowed", "fitted by default", "suspect",
+             "meaning, source"],
             [[f"`{r['name']}`", r["symbol"], r["unit"], _num(r["default"]), f"{_num(r['lower'])} .. {_num(r['upper'])}",
-              "yes" if r["free_by_default"] else "", "yes" if r["suspect"] else "", r["description"]] for r in rows])
+              r["allowed"], "yes" if r["free_by_default"] else "", "yes" if r["suspect"] else "", r["description"]]
+             for r in rows])
     return markdown_table(["name", "symbol", "unit", "default", "allowed", "meaning, source"],
                           [[f"`{r['name']}`", r["symbol"], r["unit"], _num(r["default"]), r["allowed"],
                             r["description"]] for r in rows])

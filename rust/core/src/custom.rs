@@ -70,7 +70,7 @@ impl CustomTerms {
                 return Err(SolveError::InvalidInput(format!("parameter name {n:?} shadows a model variable")));
             }
             if !v.is_finite() {
-                return Err(SolveError::InvalidInput(format!("parameter {n} = {v} is not a finite number")));
+                return Err(SolveError::InvalidInput(format!("parameter {n} = {} is not a finite number", crate::error::short(*v))));
             }
         }
         let mut names: Vec<&str> = variables.to_vec();

@@ -26,7 +26,11 @@ impl fmt::Display for SolveError {
             ),
             SolveError::StepTooSmall { t, h } => write!(f, "step size {h:.3e} too small at t = {t:.9e}"),
             SolveError::TooManySteps { t, steps } => {
-                write!(f, "more than {steps} steps before t = {t:.9e}; raise max_steps or loosen the tolerance")
+                write!(
+                    f,
+                    "more than {steps} steps (the step limit of one run) before t = {t:.9e}: the parameters make \
+                     the model too stiff for this integrator; check them, or loosen the tolerance"
+                )
             }
             SolveError::NonFinite { t } => write!(f, "the state became NaN or infinite at t = {t:.9e}"),
         }
@@ -35,12 +39,36 @@ impl fmt::Display for SolveError {
 
 impl std::error::Error for SolveError {}
 
+/// A number as a message shows it: Rust's shortest round-trip text, or the exponent form
+/// ("1e+300", "1e-9") when the plain text would be long. Rust prints `1e300` as 301 digits.
+pub fn short(v: f64) -> String {
+    let plain = format!("{v}");
+    if plain.len() <= 6 || !v.is_finite() {
+        return plain;
+    }
+    let exp = format!("{v:e}");
+    let exp = match exp.split_once('e') {
+        Some((mantissa, e)) if !e.starts_with('-') => format!("{mantissa}e+{e}"),
+        _ => exp,
+    };
+    if exp.len() < plain.len() {
+        exp
+    } else {
+        plain
+    }
+}
+
 /// Check that `value` is finite and within [lo, hi]; the message names the input and the range.
 pub fn check_range(name: &str, value: f64, lo: f64, hi: f64) -> Result<f64, SolveError> {
     if value.is_finite() && value >= lo && value <= hi {
         Ok(value)
     } else {
-        Err(SolveError::InvalidInput(format!("{name} = {value} is outside the allowed range [{lo}, {hi}]")))
+        Err(SolveError::InvalidInput(format!(
+            "{name} = {} is outside the allowed range [{}, {}]",
+            short(value),
+            short(lo),
+            short(hi)
+        )))
     }
 }
 
@@ -49,6 +77,29 @@ pub fn check_positive(name: &str, value: f64) -> Result<f64, SolveError> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
-        Err(SolveError::InvalidInput(format!("{name} = {value} must be a finite number > 0")))
+        Err(SolveError::InvalidInput(format!("{name} = {} must be a finite number > 0", short(value))))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::short;
+
+    #[test]
+    fn numbers_in_messages_are_short() {
+        assert_eq!(short(1e300), "1e+300");
+        assert_eq!(short(-1e300), "-1e+300");
+        assert_eq!(short(1e-9), "1e-9");
+        assert_eq!(short(2.5e-12), "2.5e-12");
+        assert_eq!(short(8.4), "8.4");
+        assert_eq!(short(10000.0), "10000");
+        assert_eq!(short(0.001), "0.001");
+        assert_eq!(short(1e9), "1e+9");
+        assert_eq!(short(9.6e-5), "9.6e-5");
+        assert_eq!(short(12345678.9), "12345678.9");
+        assert_eq!(short(0.30000000000000004), "0.30000000000000004");
+        assert_eq!(short(f64::NAN), "NaN");
+        assert_eq!(short(f64::NEG_INFINITY), "-inf");
+        assert_eq!(short(f64::MAX).len(), "1.7976931348623157e+308".len());
     }
 }

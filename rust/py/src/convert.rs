@@ -1,5 +1,6 @@
 //! Conversions shared by every binding: integrator choice, error mapping, array checks.
 
+use jetcore_core::error::short;
 use jetcore_core::{Method, Options, SolveError, Stats};
 use numpy::PyReadonlyArray1;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -44,7 +45,7 @@ pub fn vec1(name: &str, a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
         .as_slice()
         .map_err(|_| PyValueError::new_err(format!("{name} must be a contiguous 1-D float64 array")))?;
     if let Some(i) = s.iter().position(|v| !v.is_finite()) {
-        return Err(PyValueError::new_err(format!("{name}[{i}] = {} is not a finite number", s[i])));
+        return Err(PyValueError::new_err(format!("{name}[{i}] = {} is not a finite number", short(s[i]))));
     }
     Ok(s.to_vec())
 }
@@ -54,7 +55,7 @@ pub fn finite(name: &str, v: f64) -> PyResult<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(PyValueError::new_err(format!("{name} = {v} is not a finite number")))
+        Err(PyValueError::new_err(format!("{name} = {} is not a finite number", short(v))))
     }
 }
 

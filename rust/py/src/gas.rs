@@ -8,6 +8,7 @@ use jetcore_core::models::gas::{
     self as gas, Closing, DimensionlessParams, GasEffects, GasInjector, GasInjectorSi, Injection, PhysicalParams,
     RunConfig, SweepItem, Trajectory, GAS_EFFECTS,
 };
+use jetcore_core::error::short;
 use jetcore_core::Options;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -77,7 +78,8 @@ fn pressure_pa(pressure_bar: f64) -> PyResult<f64> {
     let p = finite("pressure_bar", pressure_bar)?;
     if p <= 0.0 || p > 1000.0 {
         return Err(PyValueError::new_err(format!(
-            "pressure_bar = {p} is outside the allowed range (0, 1000] bar (absolute rail pressure)"
+            "pressure_bar = {} is outside the allowed range (0, 1000] bar (absolute rail pressure)",
+            short(p)
         )));
     }
     Ok(p * BAR)
@@ -86,7 +88,7 @@ fn pressure_pa(pressure_bar: f64) -> PyResult<f64> {
 fn pulse_ms(name: &str, t: f64) -> PyResult<f64> {
     let t = finite(name, t)?;
     if !(0.0..=1e4).contains(&t) {
-        return Err(PyValueError::new_err(format!("{name} = {t} ms is outside the allowed range [0, 10000] ms")));
+        return Err(PyValueError::new_err(format!("{name} = {} ms is outside the allowed range [0, 10000] ms", short(t))));
     }
     Ok(t)
 }
@@ -123,7 +125,7 @@ pub(crate) fn run_config(integrator: &str, rtol: f64, atol: Option<f64>, dt_ms: 
     if let Some(tol) = extras.event_tol {
         let tol = finite("event_tol", tol)?;
         if !(1e-16..=1e-6).contains(&tol) {
-            return Err(PyValueError::new_err(format!("event_tol = {tol} is outside the allowed range [1e-16, 1e-6]")));
+            return Err(PyValueError::new_err(format!("event_tol = {} is outside the allowed range [1e-16, 1e-6]", short(tol))));
         }
         cfg.options = Options { event_tol: tol, ..cfg.options };
     }
@@ -141,7 +143,7 @@ fn times_from(name: &str, a: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     }
     for (k, &t) in v.iter().enumerate() {
         if t < 0.0 {
-            return Err(PyValueError::new_err(format!("{name}[{k}] = {t} ms is negative; allowed range [0, 10000] ms")));
+            return Err(PyValueError::new_err(format!("{name}[{k}] = {} ms is negative; allowed range [0, 10000] ms", short(t))));
         }
     }
     Ok(v)
@@ -251,7 +253,7 @@ fn gas_with_fitted_minus<'py>(py: Python<'py>, params: Option<&Bound<'py, PyDict
 fn gas_with_derived_plus<'py>(py: Python<'py>, params: Option<&Bound<'py, PyDict>>, inductance_ratio: f64) -> PyResult<Bound<'py, PyDict>> {
     let r = finite("inductance_ratio", inductance_ratio)?;
     if !(r > 0.0 && r <= 1.0) {
-        return Err(PyValueError::new_err(format!("inductance_ratio = {r} is outside the allowed range (0, 1] (L+/L-)")));
+        return Err(PyValueError::new_err(format!("inductance_ratio = {} is outside the allowed range (0, 1] (L+/L-)", short(r))));
     }
     let p = dimensionless_from(params)?.with_derived_plus(r);
     p.validate().map_err(to_py_err)?;

@@ -110,7 +110,7 @@ fn gas_predict<'py>(
         };
         let pressure_bar = get("pressure_bar")?;
         if pressure_bar <= 0.0 {
-            return Err(PyValueError::new_err(format!("pressure_bar = {pressure_bar} must be > 0")));
+            return Err(PyValueError::new_err(format!("pressure_bar = {} must be > 0", jetcore_core::error::short(pressure_bar))));
         }
         let pulses_ms: Vec<f64> = g.get_item("pulses_ms")?.map(|v| v.extract()).transpose()?.unwrap_or_default();
         let raw: Vec<(f64, Vec<(String, f64)>)> = g.get_item("traces")?.map(|v| v.extract()).transpose()?.unwrap_or_default();

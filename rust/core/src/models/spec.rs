@@ -2,7 +2,7 @@
 //! unit, default, allowed range, the effect it belongs to and its source. Models keep one table
 //! of these; validation, listings and the bindings read it.
 
-use crate::error::SolveError;
+use crate::error::{short, SolveError};
 
 /// One parameter: name (public: Python, JSON), paper symbol, unit, default, allowed range.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -23,9 +23,9 @@ pub struct ParamSpec {
 }
 
 impl ParamSpec {
-    /// The allowed range as text, e.g. "(0, inf)" or "[1, inf)".
+    /// The allowed range as text, e.g. "(0, inf)", "[1, 10]" or "(0, 1e+12]".
     pub fn range_text(&self) -> String {
-        let fmt = |v: f64| if v.is_infinite() { "inf".to_string() } else { format!("{v}") };
+        let fmt = |v: f64| if v.is_infinite() { "inf".to_string() } else { short(v) };
         let open_hi = self.hi.is_infinite();
         format!(
             "{}{}, {}{}",
@@ -58,7 +58,7 @@ impl ParamSpec {
         Err(SolveError::InvalidInput(format!(
             "{} = {} is outside the allowed range {}{}",
             self.name,
-            v,
+            short(v),
             self.range_text(),
             what
         )))

@@ -8,7 +8,7 @@
 pub mod dopri5;
 pub mod fixed;
 
-use crate::error::{check_positive, check_range, SolveError};
+use crate::error::{check_positive, check_range, short, SolveError};
 use crate::hybrid::events::{locate, EventMemory};
 use crate::hybrid::system::{Direction, EventCtx, Observer, State, System};
 use dopri5::Dopri5;
@@ -181,7 +181,7 @@ pub fn integrate<const N: usize, S: System<N>, O: Observer<N>>(
 ) -> Result<Solution<N>, SolveError> {
     method.validate()?;
     if !t0.is_finite() || t_end.is_nan() || t_end < t0 {
-        return Err(SolveError::InvalidInput(format!("time span [{t0}, {t_end}] must be finite and increasing")));
+        return Err(SolveError::InvalidInput(format!("time span [{}, {}] must be finite and increasing", short(t0), short(t_end))));
     }
     if !y0.iter().all(|v| v.is_finite()) {
         return Err(SolveError::InvalidInput("initial state contains NaN or infinity".into()));

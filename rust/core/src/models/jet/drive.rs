@@ -11,11 +11,11 @@
 //! step sees one smooth linear V(t): the last Runge-Kutta stage of the step that ends at a
 //! breakpoint is evaluated on the piece the step belongs to, not on the next one.
 
-use crate::error::SolveError;
+use crate::error::{short, SolveError};
 use std::sync::Arc;
 
-/// Largest |V| accepted (V). Guards against unit mistakes (mV or uV passed as V); the paper's
-/// injector runs at 304 V.
+/// Largest |V| accepted (V), for a step, a trace sample and the steady state alike. Guards
+/// against unit mistakes (mV or uV passed as V); the paper's injector runs at 304 V.
 pub const MAX_ABS_VOLTAGE: f64 = 1.0e4;
 
 /// One linear piece: V(t) = v0 + slope (t - t0), starting at t0 (the first piece starts at -inf).
@@ -39,12 +39,17 @@ enum DriveKind {
     Samples,
 }
 
-fn check_volts(name: &str, v: f64) -> Result<f64, SolveError> {
-    if v.is_finite() && v.abs() <= MAX_ABS_VOLTAGE {
+/// Check a drive voltage against [`MAX_ABS_VOLTAGE`] (`forward_only`: no negative voltage).
+pub fn check_volts(name: &str, v: f64, forward_only: bool) -> Result<f64, SolveError> {
+    let lo = if forward_only { 0.0 } else { -MAX_ABS_VOLTAGE };
+    if v.is_finite() && (lo..=MAX_ABS_VOLTAGE).contains(&v) {
         Ok(v)
     } else {
         Err(SolveError::InvalidInput(format!(
-            "{name} = {v} V is outside the allowed range [-{MAX_ABS_VOLTAGE}, {MAX_ABS_VOLTAGE}] V"
+            "{name} = {} V is outside the allowed range [{}, {}] V",
+            short(v),
+            short(lo),
+            short(MAX_ABS_VOLTAGE)
         )))
     }
 }
@@ -52,10 +57,11 @@ fn check_volts(name: &str, v: f64) -> Result<f64, SolveError> {
 impl Drive {
     /// A step of `volts` on [0, `duration_s`), zero before and after. The step end is a time event.
     pub fn step(volts: f64, duration_s: f64) -> Result<Self, SolveError> {
-        check_volts("step voltage", volts)?;
+        check_volts("step voltage", volts, false)?;
         if !(duration_s.is_finite() && duration_s >= 0.0) {
             return Err(SolveError::InvalidInput(format!(
-                "step duration = {duration_s} s is outside the allowed range [0, inf)"
+                "step duration = {} s is outside the allowed range [0, inf)",
+                short(duration_s)
             )));
         }
         let pieces = vec![
@@ -88,15 +94,17 @@ impl Drive {
         for (i, (&t, &v)) in times_s.iter().zip(volts).enumerate() {
             if !t.is_finite() {
                 return Err(SolveError::InvalidInput(format!(
-                    "voltage trace time[{i}] = {t} s is not a finite number"
+                    "voltage trace time[{i}] = {} s is not a finite number",
+                    short(t)
                 )));
             }
-            check_volts(&format!("voltage trace volts[{i}]"), v)?;
+            check_volts(&format!("voltage trace volts[{i}]"), v, false)?;
             if i > 0 && t <= times_s[i - 1] {
                 return Err(SolveError::InvalidInput(format!(
-                    "voltage trace times must be strictly increasing: time[{i}] = {t} s <= time[{}] = {} s",
+                    "voltage trace times must be strictly increasing: time[{i}] = {} s <= time[{}] = {} s",
+                    short(t),
                     i - 1,
-                    times_s[i - 1]
+                    short(times_s[i - 1])
                 )));
             }
         }

@@ -8,12 +8,15 @@
 //!
 //! One table ([`PARAM_SPECS`]) holds every parameter's name, paper symbol, unit, default,
 //! allowed range and source; validation, name lookup and the bindings all read it.
+//!
+//! Every allowed range is finite: wide enough for any injector of this kind (two to five orders
+//! of magnitude around the default, far beyond the plausible ranges fits use), narrow enough that
+//! a unit slip or a runaway value (C_BF = 1e300) is refused at once instead of running a shot
+//! whose stiffness needs millions of steps.
 
-use crate::error::SolveError;
+use crate::error::{short, SolveError};
 
 pub use crate::models::spec::ParamSpec;
-
-const INF: f64 = f64::INFINITY;
 
 macro_rules! jet_params {
     ($( $(#[$attr:meta])* $field:ident : $sym:literal, $unit:literal, $default:expr,
@@ -70,48 +73,48 @@ macro_rules! jet_params {
 
 jet_params! {
     // --- coil circuit (paper section II; R and L lost with Table II, spec table) ---
-    coil_resistance_ohm: "R", "ohm", 8.4, "(" 0.0, INF; None,
+    coil_resistance_ohm: "R", "ohm", 8.4, "(" 0.0, 1e3; None,
         "Coil resistance R. Chosen (docs/models/jet.md): set by the steady-state force balance at 180 m/s.";
-    coil_inductance_H: "L", "H", 8.4e-3, "(" 0.0, INF; None,
+    coil_inductance_H: "L", "H", 8.4e-3, "(" 0.0, 10.0; None,
         "Coil inductance L. Chosen (docs/models/jet.md): tau = L/R = 1 ms, the paper's measured time constant.";
-    force_constant_N_A: "Bl", "N/A", 8.98, "(" 0.0, INF; None,
+    force_constant_N_A: "Bl", "N/A", 8.98, "(" 0.0, 1e3; None,
         "Force constant Bl0 (paper: 8.98 +- 1.51 N/A); constant unless bl_variation is on.";
     // --- mechanics, eqs. (1)-(2) ---
-    coil_mass_kg: "m_c", "kg", 0.06, "(" 0.0, INF; None,
+    coil_mass_kg: "m_c", "kg", 0.06, "(" 0.0, 10.0; None,
         "Moving coil mass m_c (chosen, docs/models/jet.md: coil with former; sets the overshoot with K_p).";
-    piston_mass_kg: "m_p", "kg", 0.002, "(" 0.0, INF; None,
+    piston_mass_kg: "m_p", "kg", 0.002, "(" 0.0, 10.0; None,
         "Piston mass m_p (chosen, docs/models/jet.md; results barely depend on it).";
-    coil_damping_N_s_m: "D_C", "N s/m", 15.0, "[" 0.0, INF; None,
+    coil_damping_N_s_m: "D_C", "N s/m", 15.0, "[" 0.0, 1e5; None,
         "Coil damping D_C (paper Table I).";
-    piston_damping_N_s_m: "D_P", "N s/m", 0.01, "[" 0.0, INF; None,
+    piston_damping_N_s_m: "D_P", "N s/m", 0.01, "[" 0.0, 1e5; None,
         "Piston damping D_P (paper Table I).";
-    tip_stiffness_N_m: "K_p", "N/m", 1.0e5, "(" 0.0, INF; None,
+    tip_stiffness_N_m: "K_p", "N/m", 1.0e5, "(" 0.0, 1e9; None,
         "Piston (rubber tip) stiffness K_p (chosen, docs/models/jet.md).";
     // --- friction, eqs. (3)-(5) ---
-    preload_force_N: "F_P", "N", 4.0, "[" 0.0, INF; None,
+    preload_force_N: "F_P", "N", 4.0, "[" 0.0, 1e4; None,
         "Seal preload force F_P in F_C = F_P + C_CFF P (paper eq. 4, Table I).";
-    coulomb_pressure_coeff_m2: "C_CFF", "m^2", 9.0e-6, "[" 0.0, INF; None,
+    coulomb_pressure_coeff_m2: "C_CFF", "m^2", 9.0e-6, "[" 0.0, 1e-3; None,
         "Coulomb forward friction coefficient C_CFF, pressure-dependent seal friction (eq. 4).";
-    breakaway_ratio: "C_BF", "-", 1.1, "[" 1.0, INF; None,
+    breakaway_ratio: "C_BF", "-", 1.1, "[" 1.0, 10.0; None,
         "Breakaway / Coulomb force ratio C_BF (eq. 3). Lost in the paper; default 1.1 chosen (docs/models/jet.md) \
          (above ~1.17 steady sliding turns into a stick-slip limit cycle).";
-    stribeck_coeff_s_m: "C_TA", "s/m", 5.0, "[" 0.0, INF; None,
+    stribeck_coeff_s_m: "C_TA", "s/m", 5.0, "[" 0.0, 1e4; None,
         "Stribeck transition coefficient C_TA (eq. 3, Table I).";
-    viscous_friction_N_s_m: "C_VF", "N s/m", 9.36, "[" 0.0, INF; None,
+    viscous_friction_N_s_m: "C_VF", "N s/m", 9.36, "[" 0.0, 1e5; None,
         "Viscous friction coefficient C_VF (eq. 3, Table I).";
-    regularization_speed_m_s: "v_e", "m/s", 0.01, "(" 0.0, INF; None,
+    regularization_speed_m_s: "v_e", "m/s", 0.01, "(" 0.0, 1.0; None,
         "Half-width v_e of eq. 5's straight line through zero (regularised friction only); \
          spec: 0.01 m/s makes eq. 5 continuous.";
     // --- fluid, eqs. (6)-(8) ---
-    bulk_modulus_Pa: "B_af", "Pa", 6.4e8, "(" 0.0, INF; None,
+    bulk_modulus_Pa: "B_af", "Pa", 6.4e8, "(" 0.0, 1e12; None,
         "Effective bulk modulus B_af of ampoule (9e8) in series with water (2.2e9), paper eq. 6.";
-    orifice_radius_m: "r_o", "m", 96e-6, "(" 0.0, INF; None,
+    orifice_radius_m: "r_o", "m", 96e-6, "(" 0.0, 0.1; None,
         "Orifice radius (paper: 96 um, A_o = pi r_o^2 = 2.895e-8 m^2); A_o must stay below A_p.";
-    piston_area_m2: "A_p", "m^2", 9.62e-6, "(" 0.0, INF; None,
+    piston_area_m2: "A_p", "m^2", 9.62e-6, "(" 0.0, 1.0; None,
         "Piston area A_p (chosen, docs/models/jet.md: 3.5 mm bore).";
-    fluid_length_m: "L_f", "m", 0.035, "(" 0.0, INF; None,
+    fluid_length_m: "L_f", "m", 0.035, "(" 0.0, 10.0; None,
         "Fluid column length L_f at y2 = 0, eq. 7's denominator (chosen, docs/models/jet.md: ~0.34 mL).";
-    density_kg_m3: "rho", "kg/m^3", 1000.0, "(" 0.0, INF; None,
+    density_kg_m3: "rho", "kg/m^3", 1000.0, "(" 0.0, 1e5; None,
         "Fluid density rho (water), eqs. 7-8.";
     laminar_jet_speed_m_s: "v_t", "m/s", 0.0625, "[" 0.0, 10.0; None,
         "Jet speed below which the orifice flow turns laminar (orifice.rs: eq. 8 regularised \
@@ -177,9 +180,11 @@ impl JetParams {
         let bl_min = self.force_constant_N_A + 100.0 * self.bl_curvature.min(0.0);
         if bl_min <= 0.0 {
             return Err(SolveError::InvalidInput(format!(
-                "force_constant_N_A (Bl) = {} with bl_curvature (b_2) = {} N/A/mm^2 gives Bl = {bl_min} N/A at \
+                "force_constant_N_A (Bl) = {} with bl_curvature (b_2) = {} N/A/mm^2 gives Bl = {} N/A at \
                  the ends of the stroke; allowed: force_constant_N_A + 100 mm^2 * min(bl_curvature, 0) > 0",
-                self.force_constant_N_A, self.bl_curvature
+                short(self.force_constant_N_A),
+                short(self.bl_curvature),
+                short(bl_min)
             )));
         }
         let a_o = self.orifice_area_m2();
@@ -187,7 +192,8 @@ impl JetParams {
             return Err(SolveError::InvalidInput(format!(
                 "orifice_radius_m = {} gives an orifice area A_o = {a_o:e} m^2 that is not smaller than \
                  piston_area_m2 (A_p) = {:e} m^2; allowed: A_o < A_p",
-                self.orifice_radius_m, self.piston_area_m2
+                short(self.orifice_radius_m),
+                self.piston_area_m2
             )));
         }
         Ok(())
@@ -234,25 +240,28 @@ mod tests {
         assert_eq!(PARAM_SPECS.len(), 26);
         for s in PARAM_SPECS {
             assert!(s.allows(s.default), "{} default outside its range", s.name);
+            assert!(s.hi.is_finite(), "{}: every allowed range is bounded", s.name);
         }
     }
 
     #[test]
     fn bad_values_name_parameter_value_and_range() {
         let cases = [
-            ("coil_mass_kg", -0.06, "(0, inf)"),
-            ("orifice_radius_m", -1e-6, "(0, inf)"),
-            ("breakaway_ratio", 0.9, "[1, inf)"),
+            ("coil_mass_kg", -0.06, "(0, 10]"),
+            ("orifice_radius_m", -1e-6, "(0, 0.1]"),
+            ("breakaway_ratio", 0.9, "[1, 10]"),
+            ("breakaway_ratio", 1e300, "[1, 10]"),
             ("discharge_loss", 0.6, "[0, 0.5]"),
-            ("coil_damping_N_s_m", f64::NAN, "[0, inf)"),
-            ("tip_stiffness_N_m", f64::INFINITY, "(0, inf)"),
+            ("coil_damping_N_s_m", f64::NAN, "[0, 100000]"),
+            ("tip_stiffness_N_m", f64::INFINITY, "(0, 1e+9]"),
+            ("bulk_modulus_Pa", 1e13, "(0, 1e+12]"),
         ];
         for (name, v, range) in cases {
             let mut p = JetParams::default();
             let err = p.set(name, v).unwrap_err();
             let SolveError::InvalidInput(msg) = err else { panic!("wrong error kind") };
             assert!(msg.contains(name) && msg.contains(range), "{msg}");
-            assert!(msg.contains(&format!("{v}")), "{msg}");
+            assert!(msg.contains(&short(v)) && msg.len() < 120, "{msg}");
             // A value planted directly in the struct is caught by validate.
             if let Some(slot) = p.slot(name) {
                 *slot = v;

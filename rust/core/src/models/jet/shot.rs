@@ -14,7 +14,7 @@ use super::orifice;
 use super::params::JetParams;
 use super::quadrature::{integrate, GL3};
 use super::state::{JetState, JetVars, CURRENT, JET_N, PRESSURE, SCALE, TIP_POS, TIP_VEL};
-use crate::error::SolveError;
+use crate::error::{short, SolveError};
 use crate::hybrid::record::Recorder;
 use crate::solver::{integrate as solve, Method, Options, Stats};
 use crate::hybrid::system::{Observer, State};
@@ -66,28 +66,31 @@ impl SimOptions {
 
     fn validate(&self) -> Result<(), SolveError> {
         if !(self.t_end_s.is_finite() && self.t_end_s > 0.0) {
-            return Err(SolveError::InvalidInput(format!("t_end = {} s must be a finite number > 0", self.t_end_s)));
+            return Err(SolveError::InvalidInput(format!("t_end = {} s must be a finite number > 0", short(self.t_end_s))));
         }
         self.method.validate()?;
         for (i, &t) in self.sample_times_s.iter().enumerate() {
             if !(t.is_finite() && (0.0..=self.t_end_s).contains(&t)) {
                 return Err(SolveError::InvalidInput(format!(
-                    "sample time[{i}] = {t} s is outside the allowed range [0, t_end = {} s]",
-                    self.t_end_s
+                    "sample time[{i}] = {} s is outside the allowed range [0, t_end = {} s]",
+                    short(t),
+                    short(self.t_end_s)
                 )));
             }
             if i > 0 && t < self.sample_times_s[i - 1] {
                 return Err(SolveError::InvalidInput(format!(
-                    "sample times must be non-decreasing: time[{i}] = {t} s < time[{}] = {} s",
+                    "sample times must be non-decreasing: time[{i}] = {} s < time[{}] = {} s",
+                    short(t),
                     i - 1,
-                    self.sample_times_s[i - 1]
+                    short(self.sample_times_s[i - 1])
                 )));
             }
         }
         let thr = self.first_jet_threshold_m_s;
         if !(thr.is_finite() && thr > 0.0) {
             return Err(SolveError::InvalidInput(format!(
-                "first-jet threshold = {thr} m/s must be a finite number > 0"
+                "first-jet threshold = {} m/s must be a finite number > 0",
+                short(thr)
             )));
         }
         Ok(())

@@ -12,6 +12,7 @@
 //! orifice effects enter through A(P); semi-inductance and eddy lag vanish at steady state; with
 //! `bl_variation` on Bl changes along the stroke and there is no steady state: Bl0 is used.
 
+use super::drive::check_volts;
 use super::effects;
 use super::friction;
 use super::params::JetParams;
@@ -30,15 +31,12 @@ pub struct SteadyState {
     pub flow_m3_s: f64,
 }
 
-/// The steady state at constant drive `volts` >= 0. At a voltage too low to overcome the
+/// The steady state at constant drive `volts` in [0, [`MAX_ABS_VOLTAGE`](super::drive::MAX_ABS_VOLTAGE)]. At a voltage too low to overcome the
 /// breakaway force (Bl V / R <= F_P C_BF) the injector stays at rest: all zero.
 pub fn steady_state(p: &JetParams, volts: f64) -> Result<SteadyState, SolveError> {
     p.validate()?;
-    if !(volts.is_finite() && volts >= 0.0) {
-        return Err(SolveError::InvalidInput(format!(
-            "steady-state voltage = {volts} V is outside the allowed range [0, inf): the closed form is for a forward push"
-        )));
-    }
+    // The closed form is for a forward push, bounded like every drive voltage.
+    check_volts("steady-state voltage", volts, true)?;
     let rest = SteadyState {
         jet_speed_m_s: 0.0,
         pressure_pa: 0.0,
@@ -200,5 +198,8 @@ mod tests {
         let s = steady_state(&JetParams::default(), 3.0).unwrap();
         assert_eq!(s.jet_speed_m_s, 0.0);
         assert!(steady_state(&JetParams::default(), -1.0).is_err());
+        let too_high = steady_state(&JetParams::default(), 1e300).unwrap_err();
+        assert!(matches!(too_high, SolveError::InvalidInput(m) if m.contains("1e+300 V") && m.contains("[0, 10000] V")));
+        assert!(steady_state(&JetParams::default(), crate::models::jet::drive::MAX_ABS_VOLTAGE).is_ok());
     }
 }
