@@ -238,9 +238,8 @@ def test_random_physical_shots_keep_the_invariants(params, voltage, duration_ms,
     for name, a in r.arrays().items():
         assert np.all(np.isfinite(a)), name
     assert np.all(r.pressure_MPa >= 0.0)
-    # Dense samples of a monotone integral wobble at most at the absolute-tolerance level
-    # (atol = 1e-3 rtol in uL = 1e-10 uL here); the step ends themselves are tested in Rust.
-    assert np.all(np.diff(r.delivered_volume_uL) >= -1e-9)
+    # The reported volume is the running maximum of the integral (shot.rs, monotone_volume).
+    assert np.all(np.diff(r.delivered_volume_uL) >= 0.0)
     assert np.all(r.jet_speed_m_s >= 0.0)
     s = r.summary()
     assert all(v is None or math.isfinite(v) for v in s.values())

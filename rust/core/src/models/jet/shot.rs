@@ -13,7 +13,7 @@ use super::model::JetInjector;
 use super::orifice;
 use super::params::JetParams;
 use super::quadrature::{integrate, GL3};
-use super::state::{JetState, JetVars, CURRENT, JET_N, PRESSURE, SCALE, TIP_POS, TIP_VEL};
+use super::state::{JetState, JetVars, CURRENT, DELIVERED, JET_N, PRESSURE, SCALE, TIP_POS, TIP_VEL};
 use crate::error::{short, SolveError};
 use crate::hybrid::record::Recorder;
 use crate::solver::{integrate as solve, Method, Options, Stats};
@@ -101,6 +101,8 @@ impl SimOptions {
 /// pressure every fluid law applies: step ends never carry P < 0 (the `pressure_zero` event
 /// resets it), but a step's interpolant can dip below zero by about the absolute tolerance
 /// between two event samples, and dense samples would show that round-off.
+///
+/// `delivered_m3` is the running maximum of the integrated volume ([`monotone_volume`]).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Trajectory {
     pub t_s: Vec<f64>,
@@ -157,7 +159,7 @@ impl Trajectory {
         self.tip_pos_m.push(x.tip_pos_m);
         self.tip_vel_m_s.push(x.tip_vel_m_s);
         self.pressure_pa.push(e.pressure);
-        self.delivered_m3.push(x.delivered_m3);
+        self.delivered_m3.push(monotone_volume(self.delivered_m3.last().copied(), x.delivered_m3));
         self.eddy_force_n.push(x.eddy_force_n);
         self.semi_1_a.push(x.semi_1_a);
         self.semi_2_a.push(x.semi_2_a);
@@ -230,6 +232,16 @@ impl Trajectory {
     }
 }
 
+/// The delivered volume to report after `previous`: the volume integrated so far, never below
+/// what was already reported. The exact volume cannot decrease (its rate is the orifice flow,
+/// >= 0 at every stage), but DOPRI5's fifth weight is negative (b5 = -2187/6784) and its
+/// interpolant is not monotone, so a step's increment can fall below zero by up to its local
+/// error: ~1e-12 uL after 30 ms of stick-slip at the default tolerance, far inside atol.
+#[inline]
+pub fn monotone_volume(previous: Option<f64>, integrated: f64) -> f64 {
+    previous.map_or(integrated, |v| v.max(integrated))
+}
+
 /// The headline numbers of a shot (SI). `None` where a quantity is not defined for the run.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ShotSummary {
@@ -240,7 +252,8 @@ pub struct ShotSummary {
     /// Time mean of the jet speed over the last third of the pulse; `None` without a pulse
     /// (zero voltage) or when the run ends before the end of that window.
     pub steady_jet_speed_m_s: Option<f64>,
-    /// Delivered volume at the end of the run.
+    /// Delivered volume at the end of the run (the largest integrated value, see
+    /// [`monotone_volume`]).
     pub delivered_volume_m3: f64,
     pub peak_pressure_pa: f64,
     /// Largest |I|.
@@ -337,6 +350,7 @@ impl SummaryAcc {
         }
         self.s.peak_current_a = self.s.peak_current_a.max(y[CURRENT].abs());
         self.s.max_tip_advance_m = self.s.max_tip_advance_m.max(y[TIP_POS] * SCALE[TIP_POS]);
+        self.s.delivered_volume_m3 = monotone_volume(Some(self.s.delivered_volume_m3), y[DELIVERED] * SCALE[DELIVERED]);
     }
 
     fn step(&mut self, t0: f64, t1: f64, dense: &dyn Fn(f64) -> State<JET_N>) {
@@ -410,6 +424,7 @@ impl SummaryAcc {
                 0.0
             }
         });
+        self.s.delivered_volume_m3 = monotone_volume(Some(self.s.delivered_volume_m3), ys[4][DELIVERED] * SCALE[DELIVERED]);
         self.s.final_time_s = t1;
     }
 }
@@ -469,7 +484,6 @@ pub fn simulate(model: &JetInjector, opts: &SimOptions) -> Result<JetShot, Solve
     let stopped_early = sol.stopped_by_event && sol.t < opts.t_end_s;
 
     let mut summary = obs.acc.s;
-    summary.delivered_volume_m3 = sol.y[super::state::DELIVERED] * SCALE[super::state::DELIVERED];
     summary.final_time_s = sol.t;
     if let Some((_, b)) = steady_window {
         // The mean needs the whole window.

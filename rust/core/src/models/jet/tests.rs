@@ -177,6 +177,30 @@ fn invariants_hold_on_every_step_and_sample() {
     }
 }
 
+/// The reported delivered volume never decreases, to the end of the run: the integrated state
+/// may fall by its local error after a step (stick-slip, 30-60 ms: ~1e-12 uL), the steps, the
+/// dense samples and the summary report its running maximum (shot::monotone_volume).
+#[test]
+fn delivered_volume_never_decreases_to_the_end_of_the_run() {
+    let tough = JetParams { breakaway_ratio: 1.6, preload_force_N: 8.0, ..JetParams::default() };
+    for params in [JetParams::default(), tough] {
+        for fr in [FrictionModel::Regularized, FrictionModel::StickSlip] {
+            let mut o = SimOptions::new(0.06, 1e-8);
+            o.sample_times_s = grid(0.0, 60.0, 3001).iter().map(|t| t * 1e-3).collect();
+            let shot = simulate(&model(params, step(304.0, 25.0), fr), &o).unwrap();
+            let steps = shot.steps.as_ref().unwrap();
+            for tr in [steps, shot.samples.as_ref().unwrap()] {
+                assert!(tr.delivered_m3.windows(2).all(|w| w[1] >= w[0]), "{fr:?}: delivered volume decreased");
+            }
+            let last = *steps.delivered_m3.last().unwrap();
+            assert_eq!(shot.summary.delivered_volume_m3, last, "{fr:?}: the summary is the last reported volume");
+            assert!((last - shot.final_state.delivered_m3).abs() < 1e-9 * last, "{fr:?}: within the integration error");
+        }
+    }
+    assert_eq!(shot::monotone_volume(Some(2.0), 1.0), 2.0);
+    assert_eq!(shot::monotone_volume(None, 1.0), 1.0);
+}
+
 #[test]
 fn zero_voltage_moves_nothing() {
     for fr in [FrictionModel::Regularized, FrictionModel::StickSlip] {
