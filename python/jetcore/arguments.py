@@ -5,12 +5,18 @@ Rust core.
 
 A number is a real, finite, non-bool value (numpy scalars included; an integer too large for a
 float is refused, not overflowed). Ranges are closed unless the caller says otherwise.
+
+The resource limits of every entry point are here too (:data:`MAX_TIME_MS`, :data:`MAX_POINTS`,
+:data:`MAX_IMPACTS`, and the core's :data:`LIMITS`: steps of one run, the largest drive voltage),
+so that an absurd request (a billion impacts, a chart step of 1e-9 ms) is refused at once with a
+message that names the limit, instead of running for minutes.
 """
 
 from __future__ import annotations
 
 import math
 import numbers
+from dataclasses import dataclass
 from typing import Any, Iterable, Optional, Sequence
 
 import numpy as np
@@ -19,9 +25,20 @@ from jetcore import _core
 
 #: The integrators every model accepts, with the limits of their numbers (from the core).
 INTEGRATORS = _core.integrators()
+#: The core's resource limits: ``max_steps`` (accepted steps of one run), ``prediction_max_steps``
+#: (of one adaptive run inside a fit or a diagnosis), ``max_abs_voltage_V`` (a jet drive's |V|).
+LIMITS = _core.limits()
+#: Longest pulse, run, drive or sample time of any model [ms] (a shot or an injection lasts tens
+#: of ms; the core refuses longer pulses).
+MAX_TIME_MS = 1e4
+#: Most values in one array argument (pulse lengths of a chart, sample times, voltages of a sweep,
+#: samples of a voltage trace): a 100 001-pulse chart takes about a second; more is a typo.
+MAX_POINTS = 100_001
+#: Most impacts of the bouncing ball that a run lists (``jetcore ball --impacts``).
+MAX_IMPACTS = 10_000
 
-__all__ = ["short", "real", "integer", "choice", "flag", "array_1d", "times_ms", "in_range", "names",
-           "integrator_options", "INTEGRATORS"]
+__all__ = ["short", "Range", "real", "integer", "choice", "flag", "array_1d", "times_ms", "in_range", "names",
+           "integrator_options", "INTEGRATORS", "LIMITS", "MAX_TIME_MS", "MAX_POINTS", "MAX_IMPACTS"]
 
 
 def short(value: Any, width: int = 40) -> str:
@@ -36,21 +53,43 @@ def short(value: Any, width: int = 40) -> str:
     return text if len(text) <= width else text[: width - 3] + "..."
 
 
-def _range_text(lo: Optional[float], hi: Optional[float], lo_open: bool, hi_open: bool) -> str:
-    left = "(" if lo_open or lo is None else "["
-    right = ")" if hi_open or hi is None else "]"
-    return f"{left}{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}{right}"
+@dataclass(frozen=True)
+class Range:
+    """An allowed range of finite numbers: from ``lo`` to ``hi`` (None: unbounded), an end
+    excluded when it is open."""
+
+    lo: Optional[float] = None
+    hi: Optional[float] = None
+    lo_open: bool = False
+    hi_open: bool = False
+
+    def contains(self, values: Any) -> np.ndarray:
+        """Which of ``values`` lie in the range (NaN and infinity never do)."""
+        v = np.asarray(values, dtype=float)
+        with np.errstate(invalid="ignore"):
+            ok = np.isfinite(v)
+            if self.lo is not None:
+                ok &= (v > self.lo) if self.lo_open else (v >= self.lo)
+            if self.hi is not None:
+                ok &= (v < self.hi) if self.hi_open else (v <= self.hi)
+        return ok
+
+    def text(self, unit: str = "") -> str:
+        """"(0, 1000] bar", "[-inf, inf)"."""
+        left = "(" if self.lo_open or self.lo is None else "["
+        right = ")" if self.hi_open or self.hi is None else "]"
+        lo = "-inf" if self.lo is None else f"{self.lo:g}"
+        hi = "inf" if self.hi is None else f"{self.hi:g}"
+        return f"{left}{lo}, {hi}{right}{' ' + unit if unit else ''}"
 
 
 def in_range(name: str, value: float, lo: Optional[float] = None, hi: Optional[float] = None, *,
              lo_open: bool = False, hi_open: bool = False, unit: str = "") -> float:
     """``value`` if it lies in the range, else a ValueError naming the argument and the range."""
-    ok = (lo is None or (value > lo if lo_open else value >= lo)) and (
-        hi is None or (value < hi if hi_open else value <= hi))
-    if not ok:
+    allowed = Range(lo, hi, lo_open, hi_open)
+    if not allowed.contains(value):
         u = f" {unit}" if unit else ""
-        raise ValueError(f"{name} = {short(value)}{u} is outside the allowed range "
-                         f"{_range_text(lo, hi, lo_open, hi_open)}{u}")
+        raise ValueError(f"{name} = {short(value)}{u} is outside the allowed range {allowed.text(unit)}")
     return value
 
 
@@ -98,8 +137,10 @@ def flag(name: str, value: Any) -> bool:
     return bool(value)
 
 
-def array_1d(name: str, value: Any, *, allow_scalar: bool = False, min_size: int = 1) -> np.ndarray:
-    """A contiguous 1-D float64 array of finite real numbers (no bools, no strings)."""
+def array_1d(name: str, value: Any, *, allow_scalar: bool = False, min_size: int = 1,
+             max_size: int = MAX_POINTS) -> np.ndarray:
+    """A contiguous 1-D float64 array of finite real numbers (no bools, no strings), of at most
+    ``max_size`` values."""
     if value is None or isinstance(value, (str, bytes, bool, np.bool_)):
         raise TypeError(f"{name} must be a 1-D sequence of real numbers, got {short(value)}")
     if isinstance(value, np.ndarray):
@@ -123,23 +164,26 @@ def array_1d(name: str, value: Any, *, allow_scalar: bool = False, min_size: int
         raise TypeError(f"{name} must be 1-D, got an array of shape {arr.shape}")
     if arr.size < min_size:
         raise ValueError(f"{name} is empty; give at least {min_size} value{'s' if min_size > 1 else ''}")
+    if arr.size > max_size:
+        raise ValueError(f"{name} has {arr.size} values; at most {max_size} (the limit of one array argument)")
     bad = np.flatnonzero(~np.isfinite(arr))
     if bad.size:
         raise ValueError(f"{name}[{bad[0]}] = {arr[bad[0]]} is not a finite number")
     return arr
 
 
-def times_ms(name: str, value: Any, lo: float = 0.0, hi: float = 1e4, *, allow_scalar: bool = True,
+def times_ms(name: str, value: Any, lo: float = 0.0, hi: float = MAX_TIME_MS, *, allow_scalar: bool = True,
              increasing: bool = False) -> np.ndarray:
     """Times in ms as a 1-D array (a scalar becomes one element), each within [lo, hi] ms."""
     arr = array_1d(name, value, allow_scalar=allow_scalar)
     out = np.flatnonzero((arr < lo) | (arr > hi))
     if out.size:
         k = out[0]
-        raise ValueError(f"{name}[{k}] = {arr[k]:g} ms is outside the allowed range [{lo:g}, {hi:g}] ms")
+        raise ValueError(f"{name}[{k}] = {short(arr[k])} ms is outside the allowed range [{lo:g}, {hi:g}] ms")
     if increasing and arr.size > 1 and np.any(np.diff(arr) <= 0):
         k = int(np.flatnonzero(np.diff(arr) <= 0)[0]) + 1
-        raise ValueError(f"{name} must be strictly increasing: {name}[{k}] = {arr[k]:g} after {arr[k - 1]:g} ms")
+        raise ValueError(f"{name} must be strictly increasing: {name}[{k}] = {short(arr[k])} after "
+                         f"{short(arr[k - 1])} ms")
     return arr
 
 

@@ -9,12 +9,11 @@ import argparse
 import time
 from typing import Any, Dict
 
+from jetcore.arguments import MAX_IMPACTS, short
 from jetcore.cli.common import EXIT_OK, INTEGRATOR_NAMES, emit, finite_float, positive_int, write_plot
 
 __all__ = ["add_ball", "add_chart", "add_jet", "run_jet", "JET_ROWS", "chart_text"]
 
-#: Most impacts ``jetcore ball`` lists (a typo should not ask for a billion).
-MAX_IMPACTS = 10_000
 
 # --- ball -----------------------------------------------------------------------------------------
 
@@ -55,7 +54,7 @@ def _cmd_ball(a: argparse.Namespace) -> int:
 def _impacts(text: str) -> int:
     n = positive_int(text)
     if n > MAX_IMPACTS:
-        raise argparse.ArgumentTypeError(f"{n} impacts: at most {MAX_IMPACTS}")
+        raise argparse.ArgumentTypeError(f"{short(n)} impacts: at most {MAX_IMPACTS} (the limit of one run)")
     return n
 
 

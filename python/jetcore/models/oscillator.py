@@ -14,6 +14,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from jetcore import _core
+from jetcore import arguments as arg
 
 
 def _num(name: str, v) -> float:
@@ -121,9 +122,13 @@ def bouncing_ball(h0: float = 10.0, e: float = 0.8, g: float = 9.81, t_end: Opti
 
 def bouncing_ball_exact(h0: float, e: float, g: float = 9.81, n_impacts: int = 10) -> dict:
     """The exact bouncing ball (docs/numerics.md): t_1 = sqrt(2 h0 / g), T_(k+1) = T_k + 2 e^k t_1,
-    apex after impact k: e^(2k) h0, rest at T_inf = t_1 (1 + e) / (1 - e)."""
-    if not (h0 > 0 and g > 0 and 0 <= e < 1):
-        raise ValueError(f"need h0 > 0, g > 0 and 0 <= e < 1 (got h0={h0}, g={g}, e={e})")
+    apex after impact k: e^(2k) h0, rest at T_inf = t_1 (1 + e) / (1 - e). A drop of up to 1 km
+    under up to 1000 m/s^2 (the demo: 10 m at 9.81), at most :data:`jetcore.arguments.MAX_IMPACTS`
+    impacts."""
+    h0 = arg.real("h0", h0, 0.0, 1e3, lo_open=True, unit="m")
+    e = arg.real("e", e, 0.0, 1.0, hi_open=True)
+    g = arg.real("g", g, 0.0, 1e3, lo_open=True, unit="m/s^2")
+    n_impacts = arg.integer("n_impacts", n_impacts, 1, arg.MAX_IMPACTS)
     t1 = np.sqrt(2.0 * h0 / g)
     k = np.arange(n_impacts)
     impact_times = t1 + 2.0 * t1 * np.concatenate([[0.0], np.cumsum(e ** (k[1:]))])

@@ -4,7 +4,7 @@
 use crate::convert::{finite, free_method_from, options, to_py_err};
 use jetcore_core::hybrid::record::Recorder;
 use jetcore_core::testsystems::{Oscillator, OscillatorParams};
-use jetcore_core::{integrate, Method, State};
+use jetcore_core::{integrate, Method, Options, State};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -23,6 +23,18 @@ fn integrators<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("rtol", Method::RTOL_RANGE)?;
     d.set_item("atol", Method::ATOL_RANGE)?;
     d.set_item("dt_ms", Method::DT_MS_RANGE)?;
+    Ok(d)
+}
+
+/// The core's resource limits: `max_steps` (accepted steps of one run), `prediction_max_steps`
+/// (of one adaptive run inside a prediction of measured data: a fit, a diagnosis) and
+/// `max_abs_voltage_V` (the largest |V| of a jet drive: a step, a trace sample, the steady state).
+#[pyfunction]
+fn limits<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("max_steps", Options::default().max_steps)?;
+    d.set_item("prediction_max_steps", jetcore_core::solver::PREDICTION_MAX_ADAPTIVE_STEPS)?;
+    d.set_item("max_abs_voltage_V", jetcore_core::models::jet::drive::MAX_ABS_VOLTAGE)?;
     Ok(d)
 }
 
@@ -57,7 +69,7 @@ fn simulate_oscillator<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let t_end = finite("t_end", t_end)?;
     if t_end < 0.0 {
-        return Err(PyValueError::new_err(format!("t_end = {t_end} must be >= 0")));
+        return Err(PyValueError::new_err(format!("t_end = {} must be >= 0", jetcore_core::error::short(t_end))));
     }
     let method = free_method_from(integrator, rtol, atol, dt)?;
     let samples = match &sample_times {
@@ -108,5 +120,6 @@ fn simulate_oscillator<'py>(
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_oscillator, m)?)?;
     m.add_function(wrap_pyfunction!(integrators, m)?)?;
+    m.add_function(wrap_pyfunction!(limits, m)?)?;
     Ok(())
 }

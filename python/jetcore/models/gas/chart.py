@@ -15,10 +15,7 @@ from jetcore import arguments as arg
 from jetcore.models.gas.injector import PAPER_EULER_DT_MS, GasInjector
 
 __all__ = ["pulse_grid_ms", "non_monotonic_zones_ms", "linear_from_ms", "chart_report",
-           "MAX_CHART_POINTS", "LINEAR_REL_TOL", "PAPER_GRID_MS"]
-
-#: Most pulse lengths one chart may have (a typo in a step should not eat the memory).
-MAX_CHART_POINTS = 100_001
+           "LINEAR_REL_TOL", "PAPER_GRID_MS"]
 #: A chart is "linear" where every slope is within this fraction of the full-open rate.
 LINEAR_REL_TOL = 0.01
 #: The paper's calibration grid: 1.00 to 6.00 ms every 0.05 ms.
@@ -28,15 +25,15 @@ PAPER_GRID_MS = (1.0, 6.0, 0.05)
 def pulse_grid_ms(from_ms: float, to_ms: float, step_ms: float) -> np.ndarray:
     """Pulse lengths from ``from_ms`` to ``to_ms`` (inclusive when it lies on the grid) every
     ``step_ms``; each value rounded to 1e-9 ms so that 1 + 0.05 k prints as it should."""
-    from_ms = arg.real("from_ms", from_ms, 0.0, 1e4, unit="ms")
-    to_ms = arg.real("to_ms", to_ms, 0.0, 1e4, unit="ms")
-    step_ms = arg.real("step_ms", step_ms, 0.0, 1e4, lo_open=True, unit="ms")
+    from_ms = arg.real("from_ms", from_ms, 0.0, arg.MAX_TIME_MS, unit="ms")
+    to_ms = arg.real("to_ms", to_ms, 0.0, arg.MAX_TIME_MS, unit="ms")
+    step_ms = arg.real("step_ms", step_ms, 0.0, arg.MAX_TIME_MS, lo_open=True, unit="ms")
     if from_ms > to_ms:
         raise ValueError(f"from_ms = {from_ms:g} ms is larger than to_ms = {to_ms:g} ms")
     n = int(math.floor((to_ms - from_ms) / step_ms + 1e-9)) + 1
-    if n > MAX_CHART_POINTS:
+    if n > arg.MAX_POINTS:  # refused before the grid eats the memory
         raise ValueError(f"{n} pulse lengths from {from_ms:g} to {to_ms:g} ms every {step_ms:g} ms; "
-                         f"at most {MAX_CHART_POINTS} (take a larger step)")
+                         f"at most {arg.MAX_POINTS} (take a larger step)")
     return np.round(from_ms + step_ms * np.arange(n), 9)
 
 

@@ -31,8 +31,6 @@ INTEGRATORS = tuple(arg.INTEGRATORS["names"])
 PAPER_EULER_DT_MS = 1.0 / 3200.0
 #: How the phase after the pulse end is computed (see :meth:`GasInjector.chart`).
 CLOSINGS = ("auto", "analytic", "numerical")
-#: Longest pulse or sample time [ms] a run accepts (the core's limit).
-MAX_TIME_MS = 1e4
 
 #: effect name -> its parameter name (one parameter per gas effect)
 EFFECT_PARAMETERS: Dict[str, str] = {e["name"]: e["parameter"] for e in _core.gas_effects_catalogue()}
@@ -332,10 +330,10 @@ class GasInjector:
         form ("analytic", where it is linear), integrated ("numerical"), or "auto" (closed form for
         dopri5 / rk4, numerical for euler); see :meth:`chart`."""
         kw = self._run_kw(integrator, rtol, atol, dt_ms, closing_horizon_ms, closing)
-        samples = None if sample_times_ms is None else arg.times_ms("sample_times_ms", sample_times_ms, 0.0, MAX_TIME_MS)
+        samples = None if sample_times_ms is None else arg.times_ms("sample_times_ms", sample_times_ms, 0.0, arg.MAX_TIME_MS)
         if event_samples is not None:
             event_samples = arg.integer("event_samples", event_samples, 0, 64)
-        d = _core.gas_simulate(arg.real("injection_time_ms", injection_time_ms, 0.0, MAX_TIME_MS, unit="ms"),
+        d = _core.gas_simulate(arg.real("injection_time_ms", injection_time_ms, 0.0, arg.MAX_TIME_MS, unit="ms"),
                                _pressure(pressure_bar), sample_times_ms=samples, event_samples=event_samples, **kw)
         return GasInjection._from_core(d)
 
@@ -348,7 +346,7 @@ class GasInjector:
         :meth:`chart`."""
         kw = self._run_kw(integrator, rtol, atol, dt_ms, closing_horizon_ms, closing)
         return float(_core.gas_injected_mass_mg(
-            arg.real("injection_time_ms", injection_time_ms, 0.0, MAX_TIME_MS, unit="ms"), _pressure(pressure_bar),
+            arg.real("injection_time_ms", injection_time_ms, 0.0, arg.MAX_TIME_MS, unit="ms"), _pressure(pressure_bar),
             model=arg.choice("model", model, ("dimensionless", "si")), **kw))
 
     def chart(self, injection_time_ms: Union[float, Sequence[float], np.ndarray], pressure_bar: float = 9.0, *,
@@ -365,7 +363,7 @@ class GasInjector:
         for dopri5 and rk4, numerical for euler (the paper's procedure, whose first-order errors
         in opening and closing cancel in the long-pulse zone)."""
         kw = self._run_kw(integrator, rtol, atol, dt_ms, closing_horizon_ms, closing)
-        ts = arg.times_ms("injection_time_ms", injection_time_ms, 0.0, MAX_TIME_MS)
+        ts = arg.times_ms("injection_time_ms", injection_time_ms, 0.0, arg.MAX_TIME_MS)
         return _core.gas_chart(ts, _pressure(pressure_bar), parallel=arg.flag("parallel", parallel),
                                model=arg.choice("model", model, ("dimensionless", "si")), **kw)
 
@@ -377,7 +375,7 @@ class GasInjector:
         """2-D sweep: (parameter sets x pressures) x pulse lengths, parallel across items. Each
         item fails alone (its row is NaN, its error in ``errors``). ``param_sets`` default:
         this injector only. Rows are ordered set-major: (set 0, p0), (set 0, p1), ..."""
-        ts = arg.times_ms("injection_time_ms", injection_time_ms, 0.0, MAX_TIME_MS)
+        ts = arg.times_ms("injection_time_ms", injection_time_ms, 0.0, arg.MAX_TIME_MS)
         ps = arg.array_1d("pressures_bar", pressures_bar, allow_scalar=True)  # a bad one fails its item alone
         sets = [self] if param_sets is None else list(param_sets)
         if not sets or not all(isinstance(s, GasInjector) for s in sets):

@@ -28,8 +28,6 @@ __all__ = ["JetInjector", "JetResult", "JetSweep", "param_specs", "sweep", "FRIC
 FRICTION_MODELS = ("regularized", "stick-slip")
 _FRICTION_ALIASES = {"regularised": "regularized", "stick_slip": "stick-slip", "stickslip": "stick-slip"}
 INTEGRATORS = tuple(arg.INTEGRATORS["names"])
-#: Longest run, sample time or pulse [ms] (a shot lasts tens of ms).
-MAX_TIME_MS = 1e4
 
 # Result arrays: name at this edge, core column (SI), factor from SI.
 _COLUMNS: Tuple[Tuple[str, str, float], ...] = (
@@ -262,12 +260,12 @@ class JetInjector:
                 raise ValueError("give either a step (voltage, duration_ms) or voltage_trace, not both")
             if not isinstance(voltage_trace, (tuple, list)) or len(voltage_trace) != 2:
                 raise TypeError("voltage_trace must be a pair (t_ms, volts) of 1-D arrays")
-            t_ms = arg.times_ms("voltage_trace times", voltage_trace[0], 0.0, MAX_TIME_MS, allow_scalar=False)
+            t_ms = arg.times_ms("voltage_trace times", voltage_trace[0], 0.0, arg.MAX_TIME_MS, allow_scalar=False)
             volts = arg.array_1d("voltage_trace volts", voltage_trace[1])  # the core checks the range
             t_end_default = float(t_ms[-1]) if t_ms[-1] > 0 else 10.0
             return {"trace_t_s": t_ms * 1e-3, "trace_v": volts}, t_end_default
         v = 304.0 if voltage is None else arg.real("voltage", voltage, unit="V")
-        d = 25.0 if duration_ms is None else arg.real("duration_ms", duration_ms, 0.0, MAX_TIME_MS, unit="ms")
+        d = 25.0 if duration_ms is None else arg.real("duration_ms", duration_ms, 0.0, arg.MAX_TIME_MS, unit="ms")
         # The jet stops within ~3 ms of the pulse end (the coil pulls the tip back): 10 ms more.
         return {"voltage": v, "duration_s": d * 1e-3}, d + 10.0
 
@@ -297,7 +295,7 @@ class JetInjector:
         ``sample_times_ms``: return the state at these times (dense output, non-decreasing,
         within [0, t_end_ms]) instead of at every step. ``energy``: add the energy budget."""
         drive, t_end_default = self._drive_args(voltage, duration_ms, voltage_trace)
-        t_end = t_end_default if t_end_ms is None else arg.real("t_end_ms", t_end_ms, 0.0, MAX_TIME_MS,
+        t_end = t_end_default if t_end_ms is None else arg.real("t_end_ms", t_end_ms, 0.0, arg.MAX_TIME_MS,
                                                                lo_open=True, unit="ms")
         num = arg.integrator_options(integrator, rtol, atol, dt_ms)
         samples_ms = None
@@ -371,8 +369,8 @@ def sweep(
         if not isinstance(m, JetInjector):
             raise TypeError(f"sweep needs JetInjector models, got {type(m).__name__}")
     v = arg.array_1d("voltages", voltages, allow_scalar=True)  # a voltage out of range fails its item alone
-    duration = arg.real("duration_ms", duration_ms, 0.0, MAX_TIME_MS, unit="ms")
-    t_end = duration + 10.0 if t_end_ms is None else arg.real("t_end_ms", t_end_ms, 0.0, MAX_TIME_MS,
+    duration = arg.real("duration_ms", duration_ms, 0.0, arg.MAX_TIME_MS, unit="ms")
+    t_end = duration + 10.0 if t_end_ms is None else arg.real("t_end_ms", t_end_ms, 0.0, arg.MAX_TIME_MS,
                                                                 lo_open=True, unit="ms")
     items = _core.jet_sweep_step(
         [m._all for m in models], v, duration_s=duration * 1e-3, t_end_s=t_end * 1e-3,

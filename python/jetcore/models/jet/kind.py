@@ -147,7 +147,7 @@ class JetKind(ModelKind):
         25 ms), the ``quantities`` sampled at ``times_ms`` [ms, increasing], ``repeats``
         experiments ``test1, test2, ...`` with independent noise; ``std`` in the quantity's unit
         (default 0.02 mm for positions), one value for all or a mapping quantity -> std."""
-        times = arg.times_ms("times_ms", times_ms, 0.0, 1e4, increasing=True)
+        times = arg.times_ms("times_ms", times_ms, increasing=True)
         quantities = list(quantities)
         predicted = [q for q, s in QUANTITIES.items() if not s.is_input]
         if not quantities:
