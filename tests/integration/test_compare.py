@@ -15,7 +15,7 @@ DEFAULT_FREE_GAS = registry.kind("gas_injector").default_free()
 DEFAULT_FREE_JET = registry.kind("jet_injector").default_free()
 from jetcore.models.gas import GasInjector
 from jetcore.models.jet import JetInjector
-from jetcore.data import Measurements
+from jetcore.data import MeasurementError, Measurements
 from jetcore.data.synthetic import table
 from jetcore.models.jet.kind import PAPER_TIMES_MS as JET_PAPER_TIMES_MS
 
@@ -129,6 +129,29 @@ def test_model_and_data_must_match(clean_chart):
         compare(JetInjector(), data)
     with pytest.raises(ValueError, match="jet_injector"):
         calibrate_model(GasInjector.paper(), table(JetInjector(), seed=1, times_ms=JET_PAPER_TIMES_MS, std=0.05))
+
+
+@pytest.mark.parametrize("model", ["gas_injector", GasInjector, None])
+def test_the_model_must_be_a_model_object(clean_chart, model):
+    data = Measurements.from_frame(clean_chart)
+    for run in (compare, calibrate_model):
+        with pytest.raises(TypeError, match=r"model must be a jetcore model \(GasInjector, JetInjector\), got"):
+            run(model, data)
+    with pytest.raises(TypeError, match="model must be a jetcore model"):
+        compare(data, data)
+
+
+def test_a_pressure_at_the_ambient_one_is_refused_before_anything_runs(clean_chart):
+    frame = clean_chart.copy()
+    frame.loc[frame.index[-1], "pressure_bar"] = 0.9
+    data = Measurements.from_frame(frame)
+    last = frame["experiment"].iat[-1]
+    with pytest.raises(MeasurementError) as info:
+        compare(GasInjector.paper(), data)
+    assert str(info.value) == (f"<frame>:{len(frame) + 1}: column pressure_bar: pressure_bar = 0.9 bar is not above "
+                               "the model's ambient pressure 1 bar: no gas flows out (paper 001 eq. 15); the model "
+                               f"cannot run experiment {last}")
+    compare(GasInjector.paper().with_params(ambient_pressure_pa=0.5e5), data)  # a model it can run
 
 
 def test_default_free_sets():

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from jetcore.arguments import MAX_TIME_MS
 from jetcore.models import registry
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
@@ -32,3 +33,15 @@ def test_every_model_has_its_generated_tables():
     for kind in registry.kinds():
         assert f"jetcore params {kind.short} --markdown" in commands
         assert f"jetcore effects {kind.short} --markdown" in commands
+
+
+def test_the_allowed_values_of_measurement_tables_are_the_models():
+    """docs/measurements.md lists every condition's and input's allowed values as the code has them."""
+    text = (DOCS / "measurements.md").read_text(encoding="utf-8")
+    for kind in registry.kinds():
+        for name, c in kind.conditions.items():
+            assert f"| {kind.name} | `{name}` | {c.allowed.text(c.unit)}" in text, name
+        for name, q in kind.quantities.items():
+            if q.is_input:
+                assert f"| {kind.name} | `{name}` trace values | {q.allowed.text(q.unit)} |" in text, name
+    assert f"| both | `time_ms` of a trace sample | [0, {MAX_TIME_MS:g}] ms" in text

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from fuzz.strategies import TRACE_TIME, within
 from jetcore.data import DefaultConditionWarning, MeasurementError, Measurements, load
 from jetcore.data import schema
 
@@ -306,7 +307,21 @@ MALFORMED = [
     ("empty required condition", GAS_HEADER + "\n" + "gas_injector,e1,9,,injected_mass,,1,\n",
      2, "injection_time_ms", "empty"),
     ("non-positive pressure", GAS_HEADER + "\n" + "gas_injector,e1,-1,1,injected_mass,,1,\n",
-     2, "pressure_bar", "must be > 0"),
+     2, "pressure_bar", "pressure_bar = -1 bar of experiment e1 is outside the allowed range (0, 1000] bar"),
+    ("huge pressure", GAS_HEADER + "\n" + "gas_injector,e1,1e300,1,injected_mass,,1,\n",
+     2, "pressure_bar", "pressure_bar = 1e+300 bar of experiment e1 is outside the allowed range"),
+    ("pulse too long", GAS_HEADER + "\n" + "gas_injector,e1,9,1e6,injected_mass,,1,\n",
+     2, "injection_time_ms", "injection_time_ms = 1e+06 ms of experiment e1 is outside the allowed range (0, 10000] ms"),
+    ("negative trace time", GAS_HEADER + "\n" + "gas_injector,e1,9,1,current,-1,1,\n",
+     2, "time_ms", "time_ms = -1 ms of experiment e1 is outside the allowed range [0, 10000] ms"),
+    ("supply voltage too low", "model,experiment,pressure_bar,injection_time_ms,supply_voltage_V,quantity,value\n"
+     "gas_injector,e1,9,1,1e-9,injected_mass,1\n", 2, "supply_voltage_V", "supply_voltage_V = 1e-09 V"),
+    ("temperature too high", "model,experiment,pressure_bar,injection_time_ms,temperature_K,quantity,value\n"
+     "gas_injector,e1,9,1,1e9,injected_mass,1\n", 2, "temperature_K", "allowed range [1, 5000] K"),
+    ("jet step voltage", JET_HEADER + "\n" + "jet_injector,t1,1e300,25,coil_position,1,0.1,\n",
+     2, "step_voltage_V", "step_voltage_V = 1e+300 V of experiment t1 is outside the allowed range [-10000, 10000] V"),
+    ("jet voltage trace", "model,experiment,quantity,time_ms,value\njet_injector,t1,voltage,0,2e4\n",
+     2, "value", "value = 20000 V of the voltage trace of experiment t1 is outside the allowed range"),
     ("non-numeric optional condition",
      "model,experiment,pressure_bar,injection_time_ms,temperature_K,quantity,value\n"
      "gas_injector,e1,9,1,warm,injected_mass,1\n", 2, "temperature_K", "not a number"),
@@ -420,18 +435,18 @@ def gas_tables(draw):
     optional = [c for c in ("supply_voltage_V", "temperature_K") if draw(st.booleans())]
     extras = draw(st.lists(st.sampled_from(["x_note", "x_operator", "x_run id"]), unique=True,
                            max_size=2))
-    positive = st.floats(min_value=1e-6, max_value=1e6, allow_nan=False)
+    spec = CONDITIONS["gas_injector"]
     rows = []
     for index in range(draw(st.integers(1, 4))):
         experiment = f"e{index:03d}"
-        conditions = {"pressure_bar": draw(positive), "injection_time_ms": draw(positive)}
+        conditions = {name: draw(within(spec[name].allowed)) for name in ("pressure_bar", "injection_time_ms")}
         for name in optional:
-            conditions[name] = draw(st.one_of(st.none(), positive))
+            conditions[name] = draw(st.one_of(st.none(), within(spec[name].allowed)))
         parts = []
         if draw(st.booleans()):
             parts.append(("injected_mass", [None]))
         for quantity in draw(st.lists(st.sampled_from(["current", "needle_lift"]), unique=True)):
-            times = sorted(draw(st.sets(finite, min_size=1, max_size=5)))
+            times = sorted(draw(st.sets(TRACE_TIME, min_size=1, max_size=5)))
             parts.append((quantity, times))
         if not parts:
             parts.append(("injected_mass", [None]))
@@ -489,9 +504,9 @@ def test_round_trip_on_generated_tables(tmp_path, table):
 
 
 @settings(max_examples=20, deadline=None)
-@given(values=st.lists(finite, min_size=1, max_size=6), data=st.data())
+@given(values=st.lists(within(QUANTITIES["jet_injector"]["voltage"].allowed), min_size=1, max_size=6), data=st.data())
 def test_round_trip_jet_from_frame(values, data, tmp_path_factory):
-    times = sorted(data.draw(st.sets(finite, min_size=len(values), max_size=len(values))))
+    times = sorted(data.draw(st.sets(TRACE_TIME, min_size=len(values), max_size=len(values))))
     frame = pd.DataFrame({
         "model": "jet_injector",
         "experiment": "j",

@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import io
 import os
+import re
 from typing import Any, Iterable, Optional, NoReturn, Sequence
 
 import numpy as np
@@ -13,6 +14,9 @@ import numpy as np
 from jetcore.data.schema import STANDARD, MeasurementError
 
 __all__ = ["read_table", "write_table", "format_number", "format_numbers", "check_header"]
+
+# A character no column name holds: ASCII control characters (CR, NUL, tab, ...) and DEL.
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
 
 
 def read_table(data: bytes, source: str) -> tuple[list[str], dict[str, np.ndarray], np.ndarray]:
@@ -28,6 +32,7 @@ def read_table(data: bytes, source: str) -> tuple[list[str], dict[str, np.ndarra
         raise MeasurementError(
             source, line, column, f"not UTF-8 text (byte {data[err.start]:#04x})"
         ) from None
+    _check_header_line(text, source)
     reader = csv.reader(io.StringIO(text, newline=""), strict=True)
     try:
         records = [(row, reader.line_num) for row in reader]
@@ -104,11 +109,28 @@ def _quote_error_field(record: str) -> int:
     return field
 
 
+def _check_header_line(text: str, source: str) -> None:
+    """A carriage return inside the header line (outside quotes) of a file with LF line ends: the
+    CSV reader would take it for a line end and split the header, so say what it is. (Inside
+    quotes it is part of a name, which :func:`check_header` refuses.)"""
+    first = text.split("\n", 1)[0].rstrip("\r")
+    cr = first.find("\r")
+    if "\n" in text and cr >= 0 and first.count('"', 0, cr) % 2 == 0:
+        field = first.count(",", 0, cr)
+        raise MeasurementError(source, 1, f"#{field + 1}", "a carriage return inside the header line "
+                               "(a column name is plain text; line ends are LF or CR LF)")
+
+
 def check_header(columns: list[str], source: str) -> None:
+    """Column names: not empty, printable, each once."""
     seen: dict[str, int] = {}
     for index, name in enumerate(columns):
         if not name:
             raise MeasurementError(source, 1, f"#{index + 1}", "empty column name in the header")
+        bad = _CONTROL.search(name)
+        if bad:
+            raise MeasurementError(source, 1, f"#{index + 1}", f"column name {name!r} holds the control "
+                                   f"character {bad.group()!r}; a column name is plain text")
         if name in seen:
             raise MeasurementError(
                 source, 1, name,

@@ -92,7 +92,7 @@ class Measurements:
         table = {name: frame.iloc[:, i].to_numpy() for i, name in enumerate(columns)}
         lines = np.arange(2, len(frame) + 2)  # the lines write_csv would put the rows on
         validated, model = validate(columns, table, lines, source, all_text=False)
-        self._set(validated, model, source)
+        self._set(validated, model, source, lines)
 
     @classmethod
     def read_csv(cls, path: PathLike) -> "Measurements":
@@ -106,7 +106,7 @@ class Measurements:
             data = handle.read()
         columns, table, lines = read_table(data, source)
         frame, model = validate(columns, table, lines, source, all_text=True)
-        return cls._trusted(frame, model, source)
+        return cls._trusted(frame, model, source, lines)
 
     @classmethod
     def from_frame(cls, frame: pd.DataFrame, source: str = "<frame>") -> "Measurements":
@@ -120,14 +120,16 @@ class Measurements:
         return cls(frame, source)
 
     @classmethod
-    def _trusted(cls, frame: pd.DataFrame, model: str, source: str) -> "Measurements":
-        """Wrap a frame that is already valid (a validated one, or whole experiments of it)."""
+    def _trusted(cls, frame: pd.DataFrame, model: str, source: str, lines: np.ndarray) -> "Measurements":
+        """Wrap a frame that is already valid (a validated one, or whole experiments of it) with
+        the line each of its rows came from."""
         self = object.__new__(cls)
-        self._set(frame, model, source)
+        self._set(frame, model, source, lines)
         return self
 
-    def _set(self, frame: pd.DataFrame, model: str, source: str) -> None:
+    def _set(self, frame: pd.DataFrame, model: str, source: str, lines: np.ndarray) -> None:
         self._frame = frame.reset_index(drop=True)
+        self._lines = np.asarray(lines, dtype=np.int64)  # for messages about a row
         self._model = model
         self._source = source
         self._experiments = list(pd.unique(self._frame["experiment"]))
@@ -216,6 +218,14 @@ class Measurements:
         except KeyError:
             raise KeyError(f"no experiment {experiment!r} in {self._source}") from None
 
+    def line_of(self, experiment: str) -> int:
+        """The line of the experiment's first row (in the file, or where :meth:`write_csv` would put
+        it), for messages about the experiment."""
+        rows = np.flatnonzero(self._frame["experiment"].to_numpy() == experiment)
+        if rows.size == 0:
+            raise KeyError(f"no experiment {experiment!r} in {self._source}")
+        return int(self._lines[rows[0]])
+
     def voltage_trace(self, experiment: str) -> Optional[Trace]:
         """The measured drive voltage (V over ms) of an experiment, or None if it has none."""
         if "voltage" not in schema.input_quantities(self._model):
@@ -263,8 +273,8 @@ class Measurements:
         if not keep:
             criteria = ", ".join(f"{k}={v!r}" for k, v in conditions.items()) or "the predicate"
             raise ValueError(f"no experiment of {self._source} matches {criteria}")
-        rows = self._frame[self._frame["experiment"].isin(keep)]
-        return Measurements._trusted(rows, self._model, self._source)
+        mask = self._frame["experiment"].isin(keep).to_numpy()
+        return Measurements._trusted(self._frame[mask], self._model, self._source, self._lines[mask])
 
     def __len__(self) -> int:
         """Number of observations (rows)."""

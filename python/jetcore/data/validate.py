@@ -17,6 +17,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 import pandas as pd
 
+from jetcore import arguments as arg
 from jetcore.data import schema
 from jetcore.data.csv_io import format_number
 from jetcore.data.schema import REQUIRED, STANDARD, USER_PREFIX, DefaultConditionWarning, MeasurementError
@@ -27,6 +28,8 @@ __all__ = ["validate"]
 # measurement file should not contain.
 _NUMBER = r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"  # ASCII digits only
 _NON_FINITE = {"nan", "+nan", "-nan", "inf", "+inf", "-inf", "infinity", "+infinity", "-infinity"}
+# Trace samples lie within the run a model can make from the pulse start.
+_TRACE_TIMES = arg.Range(0.0, arg.MAX_TIME_MS)
 
 
 def _check_columns(columns, conditions_spec, model: str, source: str) -> None:
@@ -204,6 +207,12 @@ def validate(
 
     problems.first(~known_quantity, "quantity", unknown_quantity)
     value = cells.numbers("value", problems, allow_empty=False)
+    for name, spec in quantities.items():  # an input (the jet's drive voltage) within what the model runs
+        problems.first(
+            (quantity == name) & np.isfinite(value) & ~spec.allowed.contains(value), "value",
+            lambda r, name=name, spec=spec: f"value = {arg.short(value[r])} {spec.unit} of the {name} trace of "
+            f"experiment {experiment[r]} is outside the allowed range {spec.allowed.text(spec.unit)}",
+        )
     std = np.full(n, np.nan)
     if "std" in cells:
         std = cells.numbers("std", problems, allow_empty=True)
@@ -223,6 +232,11 @@ def validate(
             is_trace & no_time, "time_ms", lambda r: f"trace quantity {quantity[r]} needs time_ms"
         )
         problems.first(
+            is_trace & np.isfinite(time_ms) & ~_TRACE_TIMES.contains(time_ms), "time_ms",
+            lambda r: f"time_ms = {arg.short(time_ms[r])} ms of experiment {experiment[r]} is outside the "
+            f"allowed range {_TRACE_TIMES.text('ms')} (time since the pulse start)",
+        )
+        problems.first(
             is_scalar & ~no_time, "time_ms",
             lambda r: f"scalar quantity {quantity[r]} must leave time_ms empty",
         )
@@ -235,12 +249,11 @@ def validate(
         if name not in cells:
             continue
         values = cells.numbers(name, problems, allow_empty=not spec.required)
-        if spec.positive:
-            problems.first(
-                values <= 0, name,
-                lambda r, name=name, unit=spec.unit: f"{name} = {cells.cell(name, r)} {unit} "
-                "must be > 0",
-            )
+        problems.first(
+            np.isfinite(values) & ~spec.allowed.contains(values), name,
+            lambda r, name=name, spec=spec: f"{name} = {arg.short(values[r])} {spec.unit} of experiment "
+            f"{experiment[r]} is outside the allowed range {spec.allowed.text(spec.unit)}",
+        )
         condition_values[name] = values
     problems.raise_first()
 

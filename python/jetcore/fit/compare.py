@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from jetcore._json import json_safe
-from jetcore.data.schema import units as quantity_units
+from jetcore.data.schema import MeasurementError, units as quantity_units
 from jetcore.data.table import Measurements
 from jetcore.fit.metrics import breakdown, metrics
 from jetcore.models import registry
@@ -25,13 +25,26 @@ __all__ = ["Comparison", "compare", "comparison", "check_data"]
 
 
 def check_data(model, data, what: str = "data") -> Any:
-    """The kind of ``model`` after checking that ``data`` is a table of the same model (a
-    TypeError / ValueError that says which model the data belong to)."""
+    """The kind of ``model`` after checking, before anything runs, that ``model`` is a model
+    object, that ``data`` is a table of the same model, and that the model can run every
+    experiment of it: a TypeError says what was expected, a ValueError which model the data
+    belong to, a :class:`MeasurementError` the file, line and experiment the model cannot run.
+    Every workflow that puts a model next to data (compare, calibrate, diagnose) starts here."""
+    classes = tuple(k.model_class for k in registry.kinds())
+    if not isinstance(model, classes):
+        raise TypeError(f"model must be a jetcore model ({', '.join(c.__name__ for c in classes)}), "
+                        f"got {type(model).__name__}")
     kind = registry.kind_of(model)
     if not isinstance(data, Measurements):
         raise TypeError(f"{what} must be a Measurements table (jetcore.load(path)), got {type(data).__name__}")
     if data.model != kind.name:
         raise ValueError(f"{what} {data.source} hold {data.model} data; the model is a {kind.name}")
+    for experiment in data.experiments():
+        problem = kind.condition_problem(model, data.conditions(experiment))
+        if problem is not None:
+            column, reason = problem
+            raise MeasurementError(data.source, data.line_of(experiment), column,
+                                   f"{reason}; the model cannot run experiment {experiment}")
     return kind
 
 

@@ -21,6 +21,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any, ClassVar, Dict, List, Mapping, Optional, Protocol, Sequence, runtime_checkable
 
+from jetcore.arguments import Range
 from jetcore.fit.parameters import Parameter
 
 __all__ = ["Quantity", "Condition", "ParameterSpec", "InjectorModel", "ModelKind"]
@@ -30,12 +31,14 @@ __all__ = ["Quantity", "Condition", "ParameterSpec", "InjectorModel", "ModelKind
 class Quantity:
     """What a ``quantity`` cell of a measurement table means: its unit, whether it is one value
     per experiment (``"scalar"``) or sampled over time (``"trace"``), whether it is the model's
-    input rather than something it predicts, and a label for figures."""
+    input rather than something it predicts, a label for figures, and the values the model can
+    take (an input's range; a measured value may be anything finite)."""
 
     unit: str
     kind: str
     is_input: bool = False
     label: str = ""
+    allowed: Range = Range()
 
     @property
     def axis_label(self) -> str:
@@ -45,14 +48,15 @@ class Quantity:
 @dataclass(frozen=True)
 class Condition:
     """A condition column of a measurement table: unit, the default used where the column or the
-    cell is empty (None: no default), whether every row needs it, whether only values > 0 make
-    sense, and the input quantity that replaces it (the jet's step conditions are only needed
-    for experiments without a measured ``voltage`` trace)."""
+    cell is empty (None: no default), whether every row needs it, the values the model can run
+    (docs/measurements.md lists them; a row outside is refused when the table is read), and the
+    input quantity that replaces it (the jet's step conditions are only needed for experiments
+    without a measured ``voltage`` trace)."""
 
     unit: str
     default: Optional[float]
     required: bool
-    positive: bool
+    allowed: Range
     replaced_by_input: Optional[str] = None
     description: str = ""
 
@@ -165,6 +169,12 @@ class ModelKind(ABC):
     @abstractmethod
     def problem(self, model: InjectorModel, data, **options):
         """The prediction problem of ``model`` on ``data`` (a :class:`jetcore.fit.problem.Problem`)."""
+
+    def condition_problem(self, model: InjectorModel, conditions: Mapping[str, float]) -> Optional[tuple]:
+        """Why ``model`` cannot run an experiment with these ``conditions`` (defaults applied):
+        ``(column, reason)``, or None. Only what depends on the model's own parameters: the
+        ranges of :attr:`conditions` are checked when a table is read (default: nothing more)."""
+        return None
 
     @abstractmethod
     def plan(self, **layout) -> tuple:

@@ -142,6 +142,15 @@ class GasKind(ModelKind):
             raise TypeError(f"a gas-injector table needs a GasInjector, got {type(model).__name__}")
         return GasProblem(model, data, **options)
 
+    def condition_problem(self, model: GasInjector, conditions: Mapping[str, float]) -> Optional[tuple]:
+        """The rail pressure must lie above the model's ambient pressure: eq. 15 is an outflow."""
+        ambient_bar = model.value_of("ambient_pressure_pa") / 1e5
+        p = conditions["pressure_bar"]
+        if p <= ambient_bar:
+            return "pressure_bar", (f"pressure_bar = {arg.short(p)} bar is not above the model's ambient pressure "
+                                    f"{arg.short(ambient_bar)} bar: no gas flows out (paper 001 eq. 15)")
+        return None
+
     def smooth_experiments(self, data) -> Optional[List[str]]:
         """The pulses past the bounce zone (injection time >= the zone boundary), where the mass
         grows smoothly with the injection time; None when they hold fewer than a quarter of the
