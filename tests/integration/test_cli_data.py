@@ -152,3 +152,44 @@ def test_ctrl_c_reports_the_best_point_and_exits_130(files, capsys, monkeypatch)
     d = json.loads(out)
     assert d["interrupted"] is True and d["metrics_after"]["rms"] < d["metrics_before"]["rms"]
     assert err == "jetcore: interrupted: reported the best point so far\n"
+
+
+GAS_ROW_HEADER = "model,experiment,pressure_bar,injection_time_ms,supply_voltage_V,temperature_K,quantity,time_ms,value,std\n"
+
+
+@pytest.mark.parametrize("command", ["compare", "fit", "diagnose"])
+@pytest.mark.parametrize("row, column, words", [
+    ("0.5,2,13,293,injected_mass,", "pressure_bar", "pressure_bar = 0.5 bar is not above the model's ambient pressure 1 bar"),
+    ("1e300,2,13,293,injected_mass,", "pressure_bar", "pressure_bar = 1e+300 bar of experiment e1 is outside"),
+    ("9,1e6,13,293,injected_mass,", "injection_time_ms", "injection_time_ms = 1e+06 ms of experiment e1 is outside"),
+    ("9,2,13,1e9,injected_mass,", "temperature_K", "temperature_K = 1e+09 K of experiment e1 is outside"),
+    ("9,2,1e-9,293,injected_mass,", "supply_voltage_V", "supply_voltage_V = 1e-09 V of experiment e1 is outside"),
+    ("9,2,13,293,current,-1", "time_ms", "time_ms = -1 ms of experiment e1 is outside"),
+])
+def test_a_row_the_model_cannot_run_is_exit_2_naming_file_line_and_experiment(tmp_path, capsys, command, row, column,
+                                                                               words):
+    path = tmp_path / "row.csv"
+    path.write_text(GAS_ROW_HEADER + "gas_injector,e0,9,2,13,293,injected_mass,,5,0.05\n"
+                    f"gas_injector,e1,{row},1.0,0.05\n")
+    code, out, err = run(capsys, command, path, *(["--quiet"] if command != "compare" else []))
+    assert code == 2 and out == "" and err.count("\n") == 1, err
+    assert err.startswith(f"jetcore: error: {path}:3: column {column}: ") and words in err, err
+    assert "experiment e1" in err
+
+
+@pytest.mark.parametrize("failure, what", [(RuntimeError("Zeno guard: 65 events within one instant"),
+                                             "integration failed"), (ZeroDivisionError("division by zero"),
+                                                                     "ZeroDivisionError")])
+def test_an_internal_error_is_exit_1_one_line_asking_for_a_report(files, capsys, monkeypatch, failure, what):
+    def broken(args):
+        raise failure
+
+    monkeypatch.setattr(cli_data, "_cmd_compare", broken)
+    code, out, err = run(capsys, "compare", files / "p9.csv")
+    assert code == 1 and out == "" and err.count("\n") == 1
+    assert err.startswith(f"jetcore: internal error ({what}): {failure}; ") and "please report it" in err
+
+
+def test_the_exit_codes_are_in_the_help(capsys):
+    code, out, _ = run(capsys, "--help")
+    assert code == 0 and cli.EPILOG.split(";")[0] in " ".join(out.split())

@@ -201,3 +201,15 @@ def test_parameters_of_two_forms_cannot_be_freed_together(clean_chart):
     data = Measurements.from_frame(clean_chart)
     with pytest.raises(ValueError, match="cannot free"):
         calibrate_model(GasInjector.paper(), data, ["g3", "damping_n_s_per_m=0:1"])
+
+
+def test_a_run_that_fails_is_named_by_its_experiment():
+    """The core reports a failing item by its index; the message names the data's experiment."""
+    data = table(JetInjector(), seed=3, times_ms=(1.0, 2.0), std=0.05)
+    stiff = JetInjector().with_params(preload_force_N=1e3, breakaway_ratio=10.0)  # allowed, but very stiff
+    with pytest.raises(ValueError) as info:
+        compare(stiff, data)
+    msg = str(info.value)
+    experiment = data.experiments()[0]
+    assert f"the model cannot run experiment {experiment} (step_voltage_V = 304" in msg, msg
+    assert "more than 200000 steps" in msg and "experiment 0" not in msg and msg.count(experiment) == 1, msg

@@ -2,10 +2,12 @@
 :mod:`.data`: compare, fit; :mod:`.diagnose`: diagnose, improve; :mod:`.listings`: params,
 effects, datasets; :mod:`.demo`), the shared helpers in :mod:`.common`.
 
-Exit codes: 0 success; 2 a bad argument or input file (a row the model cannot run included: the
-message names the file, line or experiment); 1 an integration failure or an internal error (a
-bug: the message says so and asks for a report); 130 interrupted. Every error is one line on
-stderr, never a traceback. Notes (a default the data did not set, say) are lines on stderr too.
+Exit codes (:data:`EPILOG`, README.md): 0 success; 2 a bad argument or input file (a row outside
+the model's documented ranges included: the message names the file, line and experiment; inputs
+are checked before anything runs); 1 an internal error, a bug: an integration that fails on
+inputs within the documented ranges is one too (the message says so and asks for a report); 130
+interrupted. Every error is one line on stderr, never a traceback. Notes (a default the data did
+not set, say) are lines on stderr too.
 """
 
 from __future__ import annotations
@@ -15,17 +17,20 @@ import warnings
 from typing import Optional, Sequence
 
 from jetcore.cli import data, demo, diagnose, listings, models
-from jetcore.cli.common import EXIT_FAILURE, EXIT_OK, EXIT_USAGE, Parser
+from jetcore.cli.common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, Parser
 
-__all__ = ["main", "build_parser", "COMMANDS"]
+__all__ = ["main", "build_parser", "COMMANDS", "EPILOG"]
 
 #: Every command's registration, in the order of ``jetcore --help``.
 COMMANDS = (demo.add_demo, models.add_ball, models.add_chart, models.add_jet, data.add_compare, data.add_fit,
             diagnose.add_diagnose, diagnose.add_improve, listings.add_params, listings.add_effects,
             listings.add_datasets)
 
-EPILOG = ("exit codes: 0 ok, 2 bad argument or input (file, line or experiment named), 1 integration failure or "
-          "internal error, 130 interrupted. Documentation: docs/ in the jetcore repository (README.md).")
+EPILOG = ("exit codes: 0 success; 2 a bad argument or input file (one line naming the file, line and experiment); "
+          "1 an internal error (a bug, an integration failure included: please report it); 130 interrupted. "
+          "Documentation: docs/ in the jetcore repository (README.md).")
+#: The end of an internal error's line.
+REPORT_HINT = "this is a bug in jetcore: please report it with the command that caused it"
 
 
 def build_parser() -> Parser:
@@ -46,7 +51,8 @@ def _note(message, category, filename, lineno, file=None, line=None) -> None:
 
 
 def _one_line(err: BaseException) -> str:
-    return " ".join(str(err).split()) or type(err).__name__
+    text = err.args[0] if isinstance(err, KeyError) and err.args else err  # str(KeyError) adds quotes
+    return " ".join(str(text).split()) or type(err).__name__
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
@@ -62,15 +68,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except (ValueError, TypeError, OSError, KeyError, OverflowError) as e:
         sys.stderr.write(f"jetcore: error: {_one_line(e)}\n")
         return EXIT_USAGE
-    except RuntimeError as e:
-        sys.stderr.write(f"jetcore: integration failed: {_one_line(e)}\n")
-        return EXIT_FAILURE
     except KeyboardInterrupt:
         sys.stderr.write("jetcore: interrupted\n")
-        return 130
-    except Exception as e:  # a bug: say so in one line
-        sys.stderr.write(f"jetcore: internal error ({type(e).__name__}): {_one_line(e)}; please report it "
-                         "with the command that caused it\n")
+        return EXIT_INTERRUPTED
+    except Exception as e:  # a bug (inputs are checked before anything runs): say so in one line
+        what = "integration failed" if isinstance(e, RuntimeError) else type(e).__name__
+        sys.stderr.write(f"jetcore: internal error ({what}): {_one_line(e)}; {REPORT_HINT}\n")
         return EXIT_FAILURE
     finally:
         warnings.showwarning = previous

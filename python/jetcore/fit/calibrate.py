@@ -297,6 +297,8 @@ def calibrate_model(
         problem.model_with(names, x0)
     except (ValueError, TypeError) as err:
         raise ValueError(f"cannot free {', '.join(names)} together: {err}") from None
+    # The start as a comparison: an experiment the model cannot run is named now, as compare names it.
+    before = comparison(model, data, problem, problem.predict_at(names, x0), 0, zone_boundary_ms, time_windows_ms)
     result = fit(problem, free, method=method, starts=starts, seed=seed, max_calls=max_calls,
                  progress=progress, **settings)
     smooth = smooth_part(problem) if staged and method == "least_squares" and not result.interrupted else None
@@ -305,7 +307,6 @@ def calibrate_model(
     fitted = problem.model_with(names, result.values)
     custom_values = {n: v for n, v in result.params.items() if n in problem.custom_values}
     n_free = len(free)
-    before = comparison(model, data, problem, result.initial_predicted, 0, zone_boundary_ms, time_windows_ms)
     after = comparison(fitted, data, problem, result.predicted, n_free, zone_boundary_ms, time_windows_ms)
     validation = validation_before = None
     if validate is not None:

@@ -105,11 +105,12 @@ def comparison(model, data, problem, predicted, n_params: int = 0, zone_boundary
     predicted = np.asarray(predicted, dtype=float)
     if not np.all(np.isfinite(predicted)):
         bad = int(np.flatnonzero(~np.isfinite(predicted))[0])
-        why = problem.first_error()
-        c = data.conditions(frame["experiment"].iat[bad])
-        where = ", ".join(f"{k} = {v:g}" for k, v in c.items())
-        raise ValueError(f"{data.source}: the model cannot run experiment {frame['experiment'].iat[bad]} "
-                         f"({where}){': ' + why if why else ''}")
+        experiment = frame["experiment"].iat[bad]
+        why = problem.first_error() or ""
+        why = why.removeprefix(f"experiment {experiment}: ")  # named once is enough
+        where = ", ".join(f"{k} = {v:g}" for k, v in data.conditions(experiment).items())
+        raise ValueError(f"{data.source}: the model cannot run experiment {experiment} ({where})"
+                         f"{': ' + why if why else ''}")
     frame["predicted"] = predicted
     frame["residual"] = predicted - frame["value"].to_numpy(dtype=float)
     windows = time_windows_ms if time_windows_ms is not None else _default_windows(frame)

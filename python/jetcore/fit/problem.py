@@ -13,6 +13,7 @@ the problem keeps itself.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import Any, Dict, List, Mapping, Optional, Protocol, Sequence
 
@@ -84,10 +85,13 @@ class ModelProblem:
     effects, and the prediction of many parameter vectors with per-row errors.
 
     A model's subclass sets ``kind`` and implements ``_build`` (sets ``rows``, the frame rows it
-    predicts in frame order, and ``_inverse``, where the core's output for each of those rows
-    is), ``_run(models, customs) -> (predictions, errors)`` and ``layout``."""
+    predicts in frame order, ``_inverse``, where the core's output for each of those rows is, and
+    ``item_labels``, what each item of the core call is in the data's words),
+    ``_run(models, customs) -> (predictions, errors)`` and ``layout``."""
 
     kind: str = ""
+    #: One label per item of the core call (an experiment, a group of experiments), in its order.
+    item_labels: List[str] = []
 
     def __init__(self, model, data, *, custom: Sequence = (), integrator: str = "dopri5",
                  rtol: float = FIT_RTOL, parallel: bool = True, **options):
@@ -148,7 +152,7 @@ class ModelProblem:
             pred, run_errors = self._run([models[i] for i in good], [customs[i] for i in good])
             out[good] = pred[:, self._inverse]
             for i, e in zip(good, run_errors):
-                errors[i] = e
+                errors[i] = self._in_data_terms(e)
         for k, (hi, w) in blend.items():  # row k ran at 0; blend it with its run at the floor
             out[k] = (1.0 - w) * out[k] + w * out[hi]
             errors[k] = errors[k] or errors[hi]
@@ -177,6 +181,16 @@ class ModelProblem:
                     blend[k] = (len(rows), v / floor)
                     rows.append(hi)
         return np.array(rows), blend
+
+    # The core names a failing item "experiment J: ..." (J its index in the call's list).
+    _CORE_ITEM = re.compile(r"experiment (\d+): ")
+
+    def _in_data_terms(self, error: Optional[str]) -> Optional[str]:
+        """A core error with its item index replaced by what the item is in the data."""
+        m = self._CORE_ITEM.match(error or "")
+        if m is None or int(m.group(1)) >= len(self.item_labels):
+            return error
+        return f"{self.item_labels[int(m.group(1))]}: {error[m.end():]}"
 
     def first_error(self) -> Optional[str]:
         """The first error message of the last :meth:`predict` call, if any row failed."""

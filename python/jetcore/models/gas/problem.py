@@ -67,6 +67,8 @@ class GasProblem(ModelProblem):
             self.groups.append({k: g[k] for k in ("pressure_bar", "supply_voltage_V", "temperature_K", "pulses_ms")}
                                | {"traces": traces})
         self._order(order)
+        self.item_labels = [f"the experiments at {g['pressure_bar']:g} bar, {g['supply_voltage_V']:g} V, "
+                            f"{g['temperature_K']:g} K" for g in groups]
         exps = f["experiment"].to_numpy()[self.rows]
         self.pressure_bar = np.array([conditions[e]["pressure_bar"] for e in exps], dtype=float)
         self.injection_time_ms = np.array([conditions[e]["injection_time_ms"] for e in exps], dtype=float)

@@ -37,7 +37,7 @@ class JetProblem(ModelProblem):
         q = f["quantity"].to_numpy()
         inputs = [n for n, s in QUANTITIES.items() if s.is_input]
         experiment = f["experiment"].to_numpy()
-        order, self.experiments = [], []
+        order, self.experiments, self.item_labels = [], [], []
         for exp in self.data.experiments():
             rows = np.flatnonzero((experiment == exp) & ~np.isin(q, inputs))
             if len(rows) == 0:
@@ -51,6 +51,7 @@ class JetProblem(ModelProblem):
                 c = self.data.conditions(exp)
                 e["step_voltage_V"], e["step_duration_ms"] = float(c["step_voltage_V"]), float(c["step_duration_ms"])
             self.experiments.append(e)
+            self.item_labels.append(f"experiment {exp}")
             order += list(rows)
         self._order(order)
         self.time_ms = f["time_ms"].to_numpy(dtype=float)[self.rows]
