@@ -119,15 +119,16 @@ impl<const N: usize> Stepper<N> for FixedStep<N> {
                 self.y_old + (y_new - self.y_old) * s
             }
             FixedKind::Rk4 => {
-                // Cubic Hermite on [t_old, t_old + h] from y and f at both ends.
+                // Cubic Hermite on [t_old, t_old + h] from y and f at both ends, written as
+                // y_old + (y_new - y_old) h01 + ... (h00 = 1 - h01): a component that does not move
+                // (y_new = y_old, f = 0) interpolates to exactly its value, not to within a few ulp.
                 let h = self.h_old;
                 let s2 = s * s;
                 let s3 = s2 * s;
-                let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
                 let h10 = s3 - 2.0 * s2 + s;
                 let h01 = -2.0 * s3 + 3.0 * s2;
                 let h11 = s3 - s2;
-                self.y_old * h00 + self.f_old * (h10 * h) + self.y_new * h01 + self.f0 * (h11 * h)
+                self.y_old + (self.y_new - self.y_old) * h01 + self.f_old * (h10 * h) + self.f0 * (h11 * h)
             }
         }
     }
@@ -138,5 +139,35 @@ impl<const N: usize> Stepper<N> for FixedStep<N> {
 
     fn stats(&self) -> Stats {
         self.stats
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// y0' = 1, y1' = 0: the second component stays at a value no sum of weights reproduces.
+    struct OneMoving;
+
+    impl System<2> for OneMoving {
+        fn rhs(&self, _t: f64, _y: &State<2>) -> State<2> {
+            State::<2>::new(1.0, 0.0)
+        }
+    }
+
+    #[test]
+    fn a_component_that_does_not_move_interpolates_to_itself() {
+        let held = 0.010880624896477805; // a value whose Hermite weights round to 1 ulp off
+        for kind in [FixedKind::Euler, FixedKind::Rk4] {
+            let mut st = FixedStep::<2>::new(kind, 0.1, 0.0);
+            let y0 = State::<2>::new(0.0, held);
+            st.restart(&OneMoving, 0.0, &y0, 1.0);
+            let (t1, y1) = st.step(&OneMoving, 0.0, &y0, 1.0).unwrap();
+            assert_eq!(y1[1], held);
+            for k in 0..=1000 {
+                let y = st.dense(t1 * k as f64 / 1000.0);
+                assert_eq!(y[1], held, "{kind:?} at {k}/1000");
+            }
+        }
     }
 }
