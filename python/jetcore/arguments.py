@@ -36,9 +36,13 @@ MAX_TIME_MS = 1e4
 MAX_POINTS = 100_001
 #: Most impacts of the bouncing ball that a run lists (``jetcore ball --impacts``).
 MAX_IMPACTS = 10_000
+#: Most starts of one fit, and most model calls per start and pass (a default fit makes ~30).
+MAX_STARTS = 100
+MAX_FIT_CALLS = 100_000
 
 __all__ = ["short", "Range", "real", "integer", "choice", "flag", "array_1d", "times_ms", "in_range", "names",
-           "integrator_options", "INTEGRATORS", "LIMITS", "MAX_TIME_MS", "MAX_POINTS", "MAX_IMPACTS"]
+           "integrator_options", "INTEGRATORS", "LIMITS", "MAX_TIME_MS", "MAX_POINTS", "MAX_IMPACTS", "MAX_STARTS",
+           "MAX_FIT_CALLS"]
 
 
 def short(value: Any, width: int = 40) -> str:

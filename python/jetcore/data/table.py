@@ -64,6 +64,9 @@ def load(path: PathLike) -> "Measurements":
 
 def resolve(path: PathLike) -> str:
     """``path``, or the bundled dataset of that name when no such file exists."""
+    if not isinstance(path, (str, os.PathLike)) or isinstance(os.fspath(path), bytes):
+        raise TypeError(f"path must be a file path (str or os.PathLike) or a bundled dataset's name, "
+                        f"got {type(path).__name__}")
     name = os.fspath(path)
     if not os.path.exists(name) and os.sep not in name and not name.endswith(".csv"):
         from importlib import resources
@@ -86,7 +89,7 @@ class Measurements:
     def __init__(self, frame: pd.DataFrame, source: str = "<frame>") -> None:
         """Validate a DataFrame laid out like the CSV; the same as :meth:`from_frame`."""
         if not isinstance(frame, pd.DataFrame):
-            raise TypeError(f"Measurements expects a pandas DataFrame, got {type(frame).__name__}")
+            raise TypeError(f"frame must be a pandas DataFrame laid out like the CSV, got {type(frame).__name__}")
         columns = [str(c).strip() for c in frame.columns]
         check_header(columns, source)
         table = {name: frame.iloc[:, i].to_numpy() for i, name in enumerate(columns)}

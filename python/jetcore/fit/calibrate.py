@@ -15,10 +15,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from collections.abc import Iterable
 from typing import Any, Callable, Optional, Sequence, Union
 
 import numpy as np
 
+from jetcore import arguments as arg
 from jetcore._json import json_safe
 from jetcore.data.table import Measurements
 from jetcore.fit.compare import Comparison, check_data, comparison
@@ -43,7 +45,7 @@ def parse_free(spec: Union[str, Parameter], model, custom: Sequence = ()) -> Par
     if isinstance(spec, Parameter):
         return spec
     if not isinstance(spec, str):
-        raise TypeError(f"a free parameter is a name, 'NAME=LO:HI' or a Parameter; got {spec!r}")
+        raise TypeError(f"a free parameter is a name, 'NAME=LO:HI' or a Parameter; got {arg.short(spec)}")
     kind = registry.kind_of(model)
     known = kind.known_free(custom)
     name, sep, bounds = (part.strip() for part in spec.partition("="))
@@ -72,8 +74,12 @@ def free_parameters(model, free=None, custom: Sequence = ()) -> list:
         items = kind.default_free()
     elif isinstance(free, (str, Parameter)):
         items = [free]
-    else:
+    elif isinstance(free, Iterable):
         items = list(free)
+    else:
+        raise TypeError(f"free must be None, a name, 'NAME=LO:HI' or a sequence of them; got {arg.short(free)}")
+    if not items:
+        raise ValueError("free is empty: name at least one free parameter (or None: the model's default set)")
     out = [parse_free(item, model, custom) for item in items]
     names = [p.name for p in out]
     repeated = sorted({n for n in names if names.count(n) > 1})
@@ -266,7 +272,9 @@ def calibrate_model(
     ``free``: None (the model's default set), or names, ``"NAME=LO:HI"`` strings and
     :class:`Parameter` objects. The fit starts from the model's current values (they must lie
     inside the bounds). ``method``: ``"least_squares"`` (std-weighted) or ``"nelder-mead"``
-    (paper 001 eq. 22). ``starts``: how many starts (the first is the model itself);
+    (paper 001 eq. 22). ``starts``: how many starts (the first is the model itself; at most
+    :data:`jetcore.arguments.MAX_STARTS`), ``max_calls`` model calls per start and pass (at most
+    :data:`jetcore.arguments.MAX_FIT_CALLS`), ``seed`` of the extra starts;
     ``start_spread``: ``"default"`` (the model's setting), None (uniform inside the bounds) or a
     fraction of each scale. ``fd_step``, ``tol``: override the model's fit settings.
     ``progress(calls, cost)`` is called after every model call; Ctrl-C (KeyboardInterrupt) ends
@@ -280,6 +288,13 @@ def calibrate_model(
     kind = check_data(model, data)
     if validate is not None:
         check_data(model, validate, "validation data")
+    method = arg.choice("method", method, ("least_squares", "nelder-mead"))
+    starts = arg.integer("starts", starts, 1, arg.MAX_STARTS)
+    max_calls = arg.integer("max_calls", max_calls, 1, arg.MAX_FIT_CALLS)
+    seed = arg.integer("seed", seed, 0, 2 ** 63 - 1)
+    if start_spread not in ("default", None):
+        start_spread = arg.real("start_spread", start_spread, 0.0, lo_open=True)
+    tol = None if tol is None else arg.real("tol", tol, 0.0, 1.0, lo_open=True)
     custom = list(problem_options.get("custom", ()))
     free = free_parameters(model, free, custom)
     model = kind.prepare_for_fit(model, free)
