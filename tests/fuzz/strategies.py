@@ -1,20 +1,28 @@
 """Hypothesis strategies shared by the fuzz suite (and by the round-trip tests of the
 measurement tables): numbers within a documented range, parameter sets of both models within
 their plausible ranges, malformed argument values, a valid measurement table as CSV rows, and
-mutations of such a table."""
+mutations of such a table; and :func:`examples`, each fuzz test's budget under the active
+profile."""
 
 from __future__ import annotations
 
 import math
 
+from hypothesis import settings
 from hypothesis import strategies as st
 
 from jetcore import arguments as arg
 from jetcore.arguments import Range
 from jetcore.models import registry
 
-__all__ = ["within", "TRACE_TIME", "plausible_params", "effect_params", "malformed_numbers", "malformed_arrays",
+__all__ = ["examples", "within", "TRACE_TIME", "plausible_params", "effect_params", "malformed_numbers", "malformed_arrays",
            "not_a_model", "gas_rows", "jet_rows", "to_csv", "MUTATIONS", "mutated_csv"]
+
+
+def examples(ci: int) -> int:
+    """A fuzz test's example count: ``ci`` under the ``ci`` profile (100 examples per test by
+    default), scaled with the active profile's ``max_examples`` (``long``: 1000, so 10 x ``ci``)."""
+    return max(1, ci * settings.default.max_examples // 100)
 
 
 def within(allowed: Range, *, fallback: float = 1e6) -> st.SearchStrategy:
@@ -94,66 +102,87 @@ def gas_rows(draw) -> list:
 def jet_rows(draw) -> list:
     """A small valid jet-injector table (dicts): a 304 V-like step and a few coil positions."""
     volts = draw(st.floats(200.0, 320.0))
-    times = sorted(draw(st.sets(st.sampled_from([0.5, 1.0, 2.0, 4.0, 8.0, 12.0]), min_size=2, max_size=4)))
+    times = sorted(draw(st.permutations([0.5, 1.0, 2.0, 4.0, 8.0, 12.0]))[: draw(st.integers(2, 4))])
     return [{"model": "jet_injector", "experiment": "t1", "step_voltage_V": volts, "step_duration_ms": 10.0,
              "quantity": "coil_position", "time_ms": t, "value": 0.5 * t, "std": 0.02} for t in times]
 
 
-def to_csv(rows: list) -> str:
-    """The rows as tidy CSV text (the columns of the first row)."""
+def to_csv(rows: list) -> bytes:
+    """The rows as tidy CSV (UTF-8 bytes; the columns of the first row)."""
     columns = list(rows[0])
 
     def cell(v) -> str:
         return "" if v is None else (repr(v) if isinstance(v, float) else str(v))
 
-    return "\n".join([",".join(columns)] + [",".join(cell(r.get(c)) for c in columns) for r in rows]) + "\n"
+    lines = [",".join(columns)] + [",".join(cell(r.get(c)) for c in columns) for r in rows]
+    return ("\n".join(lines) + "\n").encode("utf-8")
 
 
-def _replace_cell(text: str, line: int, column: int, new: str) -> str:
-    lines = text.split("\n")
-    line = min(line, len(lines) - 2)
-    cells = lines[line].split(",")
-    cells[column % len(cells)] = new
-    lines[line] = ",".join(cells)
-    return "\n".join(lines)
+def _lines(text: bytes) -> list:
+    return text.split(b"\n")
 
 
-#: Every mutation of a valid table the CLI must report in one line (or accept): name -> strategy of
-#: a function text -> text.
+def _data_line(lines: list, k: int) -> int:
+    """Data line ``k`` clipped to the table (0, the header, when there is no data line)."""
+    return max(0, min(k, len(lines) - 2))
+
+
+def _replace_cell(line: int, column: int, new: bytes):
+    """A mutation that puts ``new`` into one cell (a data line and column, clipped to the table)."""
+    def mutate(text: bytes) -> bytes:
+        lines = _lines(text)
+        k = _data_line(lines, line)
+        cells = lines[k].split(b",")
+        cells[column % len(cells)] = new
+        lines[k] = b",".join(cells)
+        return b"\n".join(lines)
+    return mutate
+
+
+def _drop_column(k: int):
+    return lambda text: b"\n".join(b",".join(c for j, c in enumerate(line.split(b",")) if j != k) for line in _lines(text))
+
+
+def _add_column(name: bytes):
+    return lambda text: b"\n".join((line + b"," + (name if i == 0 else b"a")) if line else line
+                                   for i, line in enumerate(_lines(text)))
+
+
+def _repeat_line(k: int):
+    def mutate(text: bytes) -> bytes:
+        lines = _lines(text)
+        return b"\n".join(lines + [lines[_data_line(lines, k)]])
+    return mutate
+
+
+_line, _column = st.integers(1, 6), st.integers(0, 9)
+#: Every mutation of a valid table that the CLI must accept or report in one line: name -> a
+#: strategy of functions bytes -> bytes.
 MUTATIONS = {
-    "truncated": st.integers(0, 400).map(lambda n: lambda text: text[: min(n, len(text))]),
-    "bad number": st.tuples(st.integers(1, 6), st.integers(2, 9), st.sampled_from(["abc", "1,5", "1e", "--1", "0x10",
-                                                                                  "nan", "inf", "1_000", "١"])).map(
-        lambda a: lambda text: _replace_cell(text, a[0], a[1], a[2])),
-    "huge number": st.tuples(st.integers(1, 6), st.integers(2, 9), st.sampled_from(["1e300", "-1e300", "1e400",
-                                                                                   "9" * 400, "1e-300"])).map(
-        lambda a: lambda text: _replace_cell(text, a[0], a[1], a[2])),
-    "negative std": st.integers(1, 6).map(lambda k: lambda text: _replace_cell(text, k, -1, "-0.05")),
-    "missing column": st.integers(0, 9).map(
-        lambda k: lambda text: "\n".join(",".join(c for j, c in enumerate(line.split(",")) if j != k)
-                                         for line in text.split("\n"))),
-    "extra column": st.sampled_from(["operator", "x_note", "std", ""]).map(
-        lambda name: lambda text: "\n".join((line + "," + (name if i == 0 else "a")) if line else line
-                                            for i, line in enumerate(text.split("\n")))),
-    "header control": st.sampled_from(["\r", "\x00", "\x01\xff", "\x1b[31m", "\t"]).map(
-        lambda bad: lambda text: text.replace("experiment", "exp" + bad + "eriment", 1)),
-    "binary": st.binary(min_size=1, max_size=40).map(lambda b: lambda text: text + b.decode("latin-1")),
-    "empty": st.just(lambda text: ""),
-    "duplicated rows": st.integers(1, 6).map(
-        lambda k: lambda text: "\n".join(text.split("\n") + [text.split("\n")[min(k, len(text.split("\n")) - 2)]])),
-    "out of range": st.tuples(st.integers(1, 6), st.sampled_from([2, 3, 4, 5, 7]),
-                              st.sampled_from(["0.5", "-1", "0", "1e6", "1e9", "1e-9", "20000"])).map(
-        lambda a: lambda text: _replace_cell(text, a[0], a[1], a[2])),
+    "truncated": st.integers(0, 400).map(lambda n: lambda text: text[:n]),
+    "bad number": st.builds(_replace_cell, _line, _column, st.sampled_from(
+        [b"abc", b"1e", b"--1", b"0x10", b"nan", b"inf", b"1_000", "\u0661".encode(), b'"1"', b"1 2"])),
+    "huge number": st.builds(_replace_cell, _line, _column, st.sampled_from(
+        [b"1e300", b"-1e300", b"1e400", b"9" * 400, b"1e-300", b"-0"])),
+    "negative std": st.builds(_replace_cell, _line, st.just(-1), st.sampled_from([b"-0.05", b"0", b"-1e300"])),
+    "missing column": st.builds(_drop_column, _column),
+    "extra column": st.builds(_add_column, st.sampled_from([b"operator", b"x_note", b"std", b"", b"value"])),
+    "header control": st.sampled_from([b"\r", b"\x00", b"\x01\xff", b"\x1b[31m", b"\t", b'"']).map(
+        lambda bad: lambda text: text.replace(b"experiment", b"exp" + bad + b"eriment", 1)),
+    "binary": st.binary(min_size=1, max_size=40).map(lambda junk: lambda text: text + junk),
+    "empty": st.just(lambda text: b""),
+    "duplicated rows": st.builds(_repeat_line, _line),
+    "out of range": st.builds(_replace_cell, _line, st.sampled_from([2, 3, 4, 5, 7]), st.sampled_from(
+        [b"0.5", b"-1", b"0", b"1e6", b"1e9", b"1e-9", b"20000", b"1e300"])),
 }
 
 
 @st.composite
-def mutated_csv(draw) -> tuple:
-    """(mutation name, CSV text): a valid table of either model with one or two mutations."""
-    rows = draw(st.one_of(gas_rows(), jet_rows()))
-    text = to_csv(rows)
-    names = draw(st.lists(st.sampled_from(sorted(MUTATIONS)), min_size=1, max_size=2))
+def mutated_csv(draw, tables: st.SearchStrategy = st.one_of(gas_rows(), jet_rows())) -> tuple:
+    """(mutation names, CSV bytes): a valid table (of either model by default) with up to two
+    mutations (none: the table as it is)."""
+    text = to_csv(draw(tables))
+    names = draw(st.lists(st.sampled_from(sorted(MUTATIONS)), max_size=2))
     for name in names:
         text = draw(MUTATIONS[name])(text)
     return "+".join(names), text
-

@@ -1,0 +1,71 @@
+"""Fuzz: both models over random physical parameter sets (every parameter within its plausible
+range, each effect off or within its catalogue bounds) and random drives. A run either keeps
+its invariants or is refused with a one-line ValueError (a documented check: a cross-parameter
+relation, a needle that never comes to rest); it never panics, never returns NaN, and never
+fails with another error (an integration failure on allowed inputs is a bug).
+
+Invariants: gas lift in [0, 1], injected mass finite, >= 0 and non-decreasing in time within a
+run, the chart finite and >= 0; jet pressure and jet speed >= 0, delivered volume non-decreasing
+to the end of the run, every array and summary value finite, and the energy balance closing
+(DOPRI5) to 1e-6 of the electrical input.
+"""
+
+import numpy as np
+from hypothesis import event, given, settings
+from hypothesis import strategies as st
+
+from fuzz.strategies import effect_params, examples, plausible_params
+from jetcore import GasInjector, JetInjector
+
+
+def refused(err: ValueError) -> None:
+    """A documented refusal: one line, counted in the statistics (``--hypothesis-show-statistics``)."""
+    msg = str(err)
+    assert msg and "\n" not in msg, msg
+    event(f"refused: {msg.split(' = ')[0][:40]}")
+
+
+@settings(max_examples=examples(60))
+@given(params=plausible_params("gas"), effects=effect_params("gas"), pulse_ms=st.floats(0.2, 8.0),
+       pressure_bar=st.floats(2.0, 20.0), integrator=st.sampled_from(["dopri5", "rk4"]))
+def test_gas_runs_keep_their_invariants(params, effects, pulse_ms, pressure_bar, integrator):
+    try:
+        model = GasInjector.from_dimensionless(effects=effects, **params)
+        run = model.simulate(pulse_ms, pressure_bar, integrator=integrator, dt_ms=1e-3,
+                             sample_times_ms=np.linspace(0.0, pulse_ms + 5.0, 41))
+        chart = model.chart([0.5 * pulse_ms, pulse_ms, 2.0 * pulse_ms], pressure_bar, integrator=integrator, dt_ms=1e-3)
+    except ValueError as err:
+        refused(err)
+        return
+    event("ran")
+    for lift, mass in ((run.lift, run.mass_mg), (run.samples["lift"], run.samples["mass_mg"])):  # steps, samples
+        assert np.all(np.isfinite(lift)) and np.all(np.isfinite(mass))
+        assert lift.min() >= 0.0 and lift.max() <= 1.0, (lift.min(), lift.max())
+        assert mass.min() >= 0.0 and np.all(np.diff(mass) >= 0.0), np.diff(mass).min()
+    assert np.isfinite(run.injected_mass_mg) and run.injected_mass_mg >= 0.0
+    assert np.all(np.isfinite(chart)) and np.all(chart >= 0.0), chart
+
+
+@settings(max_examples=examples(30))
+@given(params=plausible_params("jet"), effects=effect_params("jet"), voltage=st.floats(0.0, 400.0),
+       duration_ms=st.floats(0.5, 25.0), tail_ms=st.floats(0.0, 20.0),
+       friction=st.sampled_from(["regularized", "stick-slip"]))
+def test_jet_shots_keep_their_invariants(params, effects, voltage, duration_ms, tail_ms, friction):
+    try:
+        model = JetInjector({**params, **effects})
+        shot = model.simulate(voltage=voltage, duration_ms=duration_ms, t_end_ms=duration_ms + tail_ms + 0.1,
+                              friction=friction, rtol=1e-8, energy=True)
+    except ValueError as err:
+        refused(err)
+        return
+    event("ran")
+    for name, a in shot.arrays().items():
+        assert np.all(np.isfinite(a)), name
+    assert np.all(shot.pressure_MPa >= 0.0) and np.all(shot.jet_speed_m_s >= 0.0)
+    volume = shot.delivered_volume_uL
+    assert np.all(np.diff(volume) >= 0.0), np.diff(volume).min()
+    summary = shot.summary()
+    assert summary["delivered_volume_uL"] == volume[-1]
+    assert all(v is None or np.isfinite(v) for v in summary.values()), summary
+    e = shot.energy
+    assert abs(e["residual_J"]) <= 1e-6 * max(e["electrical_input_J"], 1e-9) + 1e-12, e
