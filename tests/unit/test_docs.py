@@ -45,3 +45,14 @@ def test_the_allowed_values_of_measurement_tables_are_the_models():
             if q.is_input:
                 assert f"| {kind.name} | `{name}` trace values | {q.allowed.text(q.unit)} |" in text, name
     assert f"| both | `time_ms` of a trace sample | [0, {MAX_TIME_MS:g}] ms" in text
+
+
+def test_the_limits_in_numerics_are_the_codes():
+    """docs/numerics.md's table of limits says what jetcore.arguments holds."""
+    from jetcore import arguments as arg
+
+    text = (DOCS / "numerics.md").read_text(encoding="utf-8")
+    for limit in (arg.LIMITS["max_steps"], arg.LIMITS["prediction_max_steps"], f"{arg.MAX_TIME_MS:g} ms",
+                  arg.MAX_POINTS, f"{arg.LIMITS['max_abs_voltage_V']:g} V", f"{arg.MAX_STARTS}; {arg.MAX_FIT_CALLS}",
+                  arg.MAX_IMPACTS):
+        assert f"| {limit} |" in text, limit
