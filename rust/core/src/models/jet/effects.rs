@@ -9,7 +9,7 @@
 //! | `bl_variation` | `bl_curvature` (N/A/mm^2), 0, [-0.02, 0.02] | Bl(y1) = Bl0 + b_2 (d1 - 10 mm)^2, d1 held in [0, 20] mm | paper sec. II (Bl quadratic in position) |
 //! | `orifice_discharge` | `discharge_loss` (-), 0, [0, 0.5] | Q = (1 - l) A_o sqrt(2P/rho) | vena contracta |
 //! | `orifice_distension` | `orifice_compliance` (1/MPa), 0, [0, 0.1] | A_o(P) = A_o (1 + c_o P) | paper sec. V (orifice FE work) |
-//! | `eddy_current_lag` | `tau_eddy_ms` (ms), 0, [0, 10] | tau_e F' = Bl I - F (state `EDDY_FORCE`) | paper sec. II (eddy losses in the core) |
+//! | `eddy_current_lag` | `tau_eddy_ms` (ms), 0, [0, 10] | tau_e F' = Bl I - F (state `EDDY_FORCE`; below 1e-3 ms on its slow manifold, [`eddy_force`]) | paper sec. II (eddy losses in the core) |
 //!
 //! The jet speed stays eq. 8's v_jet = sqrt(2 P / rho) under both orifice effects: the discharge
 //! loss narrows the jet (vena contracta), it does not slow it.
@@ -125,6 +125,43 @@ pub fn flow_area(p: &JetParams, p_pa: f64) -> f64 {
 #[inline]
 pub fn eddy_tau_s(p: &JetParams) -> f64 {
     p.tau_eddy_ms * 1e-3
+}
+
+/// The shortest `eddy_current_lag` integrated as a state (ms). A shorter lag relaxes far faster
+/// than anything else moves, so its state would be stiff: DOPRI5 needs ~1/tau steps (1e7 at
+/// 1e-6 ms). Below this the force is taken on its slow manifold instead ([`eddy_force`]).
+pub const EDDY_STATE_MIN_TAU_MS: f64 = 1e-3;
+
+/// Does the eddy-current lag run as its own state (tau_e >= [`EDDY_STATE_MIN_TAU_MS`])?
+#[inline]
+pub fn eddy_lag_is_a_state(p: &JetParams) -> bool {
+    p.tau_eddy_ms >= EDDY_STATE_MIN_TAU_MS
+}
+
+/// The motor force (N): the lagged state F with a lag of at least [`EDDY_STATE_MIN_TAU_MS`];
+/// below it, tau_e F' = Bl I - F on its slow manifold to first order in tau_e,
+/// F = Bl I - tau_e d(Bl I)/dt (the rest is O(tau_e^2): 1e-6 of the force at the threshold);
+/// Bl I without the lag. `current_rate` is dI/dt (A/s).
+#[inline]
+pub fn eddy_force(p: &JetParams, x: &JetVars, bl: f64, current_rate: f64) -> f64 {
+    if eddy_lag_is_a_state(p) {
+        return x.eddy_force_n;
+    }
+    let tau = eddy_tau_s(p);
+    if tau == 0.0 {
+        return bl * x.current_a;
+    }
+    bl * x.current_a - tau * (bl * current_rate + force_constant_rate(p, x.coil_pos_m, x.coil_vel_m_s) * x.current_a)
+}
+
+/// dBl/dt (N/A/s) of `bl_variation` for the coil at `coil_pos_m` moving at `coil_vel_m_s`.
+#[inline]
+pub fn force_constant_rate(p: &JetParams, coil_pos_m: f64, coil_vel_m_s: f64) -> f64 {
+    let d_mm = coil_pos_m * 1e3;
+    if p.bl_curvature == 0.0 || !(0.0..=BL_STROKE_MM).contains(&d_mm) {
+        return 0.0; // held at its end values outside the stroke
+    }
+    2.0 * p.bl_curvature * (d_mm - 0.5 * BL_STROKE_MM) * coil_vel_m_s * 1e3
 }
 
 /// User-defined terms in the model's slots, evaluated inside the right-hand side.

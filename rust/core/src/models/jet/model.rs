@@ -55,6 +55,8 @@ pub struct JetTerms {
     pub extra: ExtraTerms,
     /// Bl(y1) (N/A).
     pub bl: f64,
+    /// dI/dt of the coil circuit (A/s).
+    pub current_rate: f64,
     /// Motor force on the coil: Bl I, or the lagged force with `eddy_current_lag` (N).
     pub motor_force: f64,
     /// Tip compression d (m) and spring force F_tip(d) (N).
@@ -177,7 +179,13 @@ impl JetInjector {
             None => ExtraTerms::default(),
         };
         let bl = effects::force_constant(p, x.coil_pos_m);
-        let motor_force = if p.tau_eddy_ms > 0.0 { x.eddy_force_n } else { bl * x.current_a };
+        let (semi_voltage, semi_rates) = effects::semi_inductance(p, &x);
+        let current_rate = (volts + extra.coil_voltage_v
+            - p.coil_resistance_ohm * x.current_a
+            - bl * x.coil_vel_m_s
+            - semi_voltage)
+            / p.coil_inductance_H;
+        let motor_force = effects::eddy_force(p, &x, bl, current_rate);
         let compression = x.tip_compression_m();
         let tip_force = effects::tip_force(p, compression);
         let pressure = x.pressure_pos();
@@ -186,12 +194,12 @@ impl JetInjector {
             tip_force - p.piston_damping_N_s_m * x.tip_vel_m_s - pressure * p.piston_area_m2 + extra.piston_force_n;
         let jet_speed = orifice::jet_speed(p, pressure);
         let flow = effects::flow_area(p, pressure) * jet_speed * extra.flow_area_factor.max(0.0);
-        let (semi_voltage, semi_rates) = effects::semi_inductance(p, &x);
         JetTerms {
             x,
             volts,
             extra,
             bl,
+            current_rate,
             motor_force,
             compression,
             tip_force,
@@ -272,11 +280,6 @@ impl System<JET_N> for JetInjector {
         let p = &self.params;
         let e = self.terms(t, y, self.drive.voltage_on(self.piece, t));
         let x = &e.x;
-        let di = (e.volts + e.extra.coil_voltage_v
-            - p.coil_resistance_ohm * x.current_a
-            - e.bl * x.coil_vel_m_s
-            - e.semi_voltage)
-            / p.coil_inductance_H;
         let a1 = (e.motor_force + e.extra.coil_force_n - p.coil_damping_N_s_m * x.coil_vel_m_s - e.tip_force)
             / p.coil_mass_kg;
         let a2 = match self.friction {
@@ -285,10 +288,13 @@ impl System<JET_N> for JetInjector {
             }
             FrictionModel::StickSlip => self.stick_slip_acceleration(&e),
         };
-        let tau_e = effects::eddy_tau_s(p);
-        let df = if tau_e > 0.0 { (e.bl * x.current_a - x.eddy_force_n) / tau_e } else { 0.0 };
+        let df = if effects::eddy_lag_is_a_state(p) {
+            (e.bl * x.current_a - x.eddy_force_n) / effects::eddy_tau_s(p)
+        } else {
+            0.0
+        };
         state::derivative_to_state([
-            di,
+            e.current_rate,
             x.coil_vel_m_s,
             a1,
             x.tip_vel_m_s,

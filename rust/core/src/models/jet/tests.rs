@@ -201,6 +201,38 @@ fn delivered_volume_never_decreases_to_the_end_of_the_run() {
     assert_eq!(shot::monotone_volume(None, 1.0), 1.0);
 }
 
+/// A lag shorter than effects::EDDY_STATE_MIN_TAU_MS runs on its slow manifold: as fast as no
+/// lag (1e-70 ms took 1e7 steps as a state), equal to no lag in the limit, continuous with the
+/// lag as a state at the threshold, and the energy balance still closes.
+#[test]
+fn a_tiny_eddy_lag_is_fast_and_continuous_with_the_lag_state() {
+    let run_with = |tau_ms: f64| {
+        let p = JetParams { tau_eddy_ms: tau_ms, ..JetParams::default() };
+        let mut o = SimOptions::new(0.035, 1e-9);
+        o.energy_audit = true;
+        simulate(&model(p, step(304.0, 25.0), FrictionModel::Regularized), &o).unwrap()
+    };
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    let none = run_with(0.0);
+    let tiny = run_with(1e-70);
+    assert!(tiny.stats.n_steps <= none.stats.n_steps + 10, "{} steps", tiny.stats.n_steps);
+    assert!(rel(tiny.summary.delivered_volume_m3, none.summary.delivered_volume_m3) < 1e-12);
+    let threshold = effects::EDDY_STATE_MIN_TAU_MS;
+    let (below, above) = (run_with(threshold * (1.0 - 1e-9)), run_with(threshold));
+    for (a, b) in [
+        (below.summary.steady_jet_speed_m_s.unwrap(), above.summary.steady_jet_speed_m_s.unwrap()),
+        (below.summary.peak_jet_speed_m_s, above.summary.peak_jet_speed_m_s),
+        (below.summary.delivered_volume_m3, above.summary.delivered_volume_m3),
+        (below.summary.max_tip_advance_m, above.summary.max_tip_advance_m),
+    ] {
+        assert!(rel(a, b) < 1e-5, "{a} vs {b}");
+    }
+    for shot in [&tiny, &below] {
+        let e = shot.energy.unwrap();
+        assert!(e.residual.abs() < 1e-9 * e.electrical_input, "{e:?}");
+    }
+}
+
 #[test]
 fn zero_voltage_moves_nothing() {
     for fr in [FrictionModel::Regularized, FrictionModel::StickSlip] {
