@@ -52,14 +52,25 @@ def plausible_params(draw, model: str) -> dict:
     return {s.name: draw(_log_or_linear(s.lower, s.upper)) for s in kind.parameters()}
 
 
+def _gas_stiff_floors() -> dict:
+    """The gas lags that a direct run cannot take between 0 and their floor (the gas model runs
+    them as states: "step size too small" far below 1e-3 ms; its predictions interpolate there).
+    Known and left to the gas model (tests/fuzz/README.md); the jet takes any lag."""
+    from jetcore.models.gas.problem import GasProblem
+
+    return dict(GasProblem.stiff_floors)
+
+
 @st.composite
 def effect_params(draw, model: str) -> dict:
     """Each catalogued effect of ``model`` off or at a size within its catalogue bounds."""
+    floors = _gas_stiff_floors() if registry.kind(model).name == "gas_injector" else {}
     out = {}
     for effect in registry.kind(model).effects():
         if draw(st.booleans()):
             for p in effect.params:
-                out[p.name] = draw(st.floats(p.lower, p.upper, allow_nan=False))
+                lower = floors.get(p.name, p.lower)
+                out[p.name] = draw(st.floats(lower, p.upper, allow_nan=False))
     return out
 
 
