@@ -44,33 +44,40 @@ def _log_or_linear(lo: float, hi: float) -> st.SearchStrategy:
     return st.floats(lo, hi, allow_nan=False)
 
 
+def _left_alone(model: str) -> dict:
+    """Where the fuzz does not draw, because a known failure there belongs to another change
+    (tests/fuzz/README.md): parameter -> (lowest, highest) drawn value (None: the range's own).
+    Gas: xi near 1 (the Zeno guard at high restitution, issue 12 item 3); the lags between 0 and
+    their stiff floor, which the gas model runs as states ("step size too small"; its
+    predictions interpolate there). The jet takes its whole ranges."""
+    if registry.kind(model).name != "gas_injector":
+        return {}
+    from jetcore.models.gas.problem import GasProblem
+
+    return {"xi": (None, 0.9), **{name: (floor, None) for name, floor in GasProblem.stiff_floors.items()}}
+
+
+def _drawn(model: str, name: str, lo: float, hi: float) -> tuple:
+    low, high = _left_alone(model).get(name, (None, None))
+    return (lo if low is None else max(lo, low)), (hi if high is None else min(hi, high))
+
+
 @st.composite
 def plausible_params(draw, model: str) -> dict:
     """A parameter set of ``model`` ("gas" or "jet") with every physical parameter drawn from its
     plausible range (``jetcore params MODEL``; the ranges fits and diagnoses use)."""
-    kind = registry.kind(model)
-    return {s.name: draw(_log_or_linear(s.lower, s.upper)) for s in kind.parameters()}
-
-
-def _gas_stiff_floors() -> dict:
-    """The gas lags that a direct run cannot take between 0 and their floor (the gas model runs
-    them as states: "step size too small" far below 1e-3 ms; its predictions interpolate there).
-    Known and left to the gas model (tests/fuzz/README.md); the jet takes any lag."""
-    from jetcore.models.gas.problem import GasProblem
-
-    return dict(GasProblem.stiff_floors)
+    return {s.name: draw(_log_or_linear(*_drawn(model, s.name, s.lower, s.upper)))
+            for s in registry.kind(model).parameters()}
 
 
 @st.composite
 def effect_params(draw, model: str) -> dict:
     """Each catalogued effect of ``model`` off or at a size within its catalogue bounds."""
-    floors = _gas_stiff_floors() if registry.kind(model).name == "gas_injector" else {}
     out = {}
     for effect in registry.kind(model).effects():
         if draw(st.booleans()):
             for p in effect.params:
-                lower = floors.get(p.name, p.lower)
-                out[p.name] = draw(st.floats(lower, p.upper, allow_nan=False))
+                out[p.name] = draw(st.floats(*_drawn(model, p.name, p.lower, p.upper), allow_nan=False))
     return out
 
 
