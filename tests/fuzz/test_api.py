@@ -128,6 +128,7 @@ CASES = [
     ("starts", lambda v: calibrate_model(GAS, GAS_DATA, starts=v), st.one_of(bad_positive, st.just(0))),
     ("max_calls", lambda v: calibrate_model(GAS, GAS_DATA, max_calls=v), st.one_of(bad_positive, st.just(0))),
     ("seed", lambda v: calibrate_model(GAS, GAS_DATA, seed=v), st.one_of(bad_positive, st.just(1.5))),
+    ("staged", lambda v: calibrate_model(GAS, GAS_DATA, staged=v), bad_flag),
     ("validation data", lambda v: calibrate_model(GAS, GAS_DATA, validate=v), bad_data.filter(lambda v: v is not None)),
     ("model", lambda v: diagnose(v, JET_DATA), not_a_model),
     ("data", lambda v: diagnose(JET, v), st.sampled_from([None, 1, "jet_tip_stiffening", {}, GAS_DATA])),

@@ -295,6 +295,7 @@ def calibrate_model(
     if start_spread not in ("default", None):
         start_spread = arg.real("start_spread", start_spread, 0.0, lo_open=True)
     tol = None if tol is None else arg.real("tol", tol, 0.0, 1.0, lo_open=True)
+    staged = arg.flag("staged", staged)
     custom = list(problem_options.get("custom", ()))
     free = free_parameters(model, free, custom)
     model = kind.prepare_for_fit(model, free)
