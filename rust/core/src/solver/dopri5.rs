@@ -3,6 +3,7 @@
 //! control (SAFE = 0.9, FAC1 = 0.2, FAC2 = 10, BETA = 0.04), initial-step selection (HINIT) and
 //! Shampine's fourth-order dense output (CONTD5), with FSAL reuse between accepted steps.
 
+use super::adaptive::{initial_step, rms_scaled, StepLimits};
 use super::{Stats, Stepper};
 use crate::error::SolveError;
 use crate::hybrid::system::{State, System};
@@ -91,35 +92,9 @@ impl<const N: usize> Dopri5<N> {
         }
     }
 
-    /// Hairer's HINIT: a first step from the size of f and an estimate of the second derivative.
-    fn initial_step<S: System<N>>(&mut self, sys: &S, t: f64, y: &State<N>, span: f64) -> f64 {
-        let sk = y.map(|v| self.atol + self.rtol * v.abs());
-        let dnf = rms_scaled(&self.f0, &sk);
-        let dny = rms_scaled(y, &sk);
-        let mut h = if dnf <= 1e-5 || dny <= 1e-5 { 1e-6 } else { 0.01 * dny / dnf };
-        h = h.min(self.h_max).min(span);
-        let y1 = y + self.f0 * h;
-        let f1 = sys.rhs(t + h, &y1);
-        self.stats.n_rhs += 1;
-        let der2 = rms_scaled(&(f1 - self.f0), &sk) / h;
-        let der12 = der2.abs().max(dnf);
-        let h1 = if der12 <= 1e-15 { (h * 1e-3).max(1e-6) } else { (0.01 / der12).powf(0.2) };
-        // HINIT guesses from |y| / |f|, which is meaningless for a state at zero (a body just
-        // stopped on a stop): never start below 1e4 ulps of t, the controller shrinks if needed.
-        let floor = 1e4 * f64::EPSILON * t.abs();
-        (100.0 * h).min(h1).max(floor).min(self.h_max).min(span)
+    fn limits(&self) -> StepLimits {
+        StepLimits { rtol: self.rtol, atol: self.atol, h_max: self.h_max, expo: 0.2 }
     }
-}
-
-/// sqrt(mean((v_i / sk_i)^2)), the error norm of dopri5.f.
-#[inline]
-fn rms_scaled<const N: usize>(v: &State<N>, sk: &State<N>) -> f64 {
-    let mut s = 0.0;
-    for i in 0..N {
-        let r = v[i] / sk[i];
-        s += r * r;
-    }
-    (s / N as f64).sqrt()
 }
 
 impl<const N: usize> Stepper<N> for Dopri5<N> {
@@ -130,7 +105,7 @@ impl<const N: usize> Stepper<N> for Dopri5<N> {
         self.stats.n_rhs += 1;
         self.facold = 1e-4;
         self.last_rejected = false;
-        self.h = self.initial_step(sys, t, y, span.max(f64::MIN_POSITIVE));
+        self.h = initial_step(sys, t, y, &self.f0, span.max(f64::MIN_POSITIVE), &self.limits(), &mut self.stats);
     }
 
     fn step<S: System<N>>(&mut self, sys: &S, t: f64, y: &State<N>, t_limit: f64) -> Result<(f64, State<N>), SolveError> {

@@ -5,6 +5,7 @@
 //! located by the root finder in [`crate::hybrid::events`]), resets, clean restarts, counters, the Zeno
 //! guard. Adding an integrator means adding one `Stepper` and one `Method` variant.
 
+mod adaptive;
 pub mod dopri5;
 pub mod fixed;
 
