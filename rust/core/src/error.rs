@@ -14,6 +14,8 @@ pub enum SolveError {
     TooManySteps { t: f64, steps: usize },
     /// The right-hand side or an event function produced NaN or infinity.
     NonFinite { t: f64 },
+    /// The iteration matrix of an implicit method stayed singular as the step was halved.
+    SingularMatrix { t: f64 },
 }
 
 impl fmt::Display for SolveError {
@@ -29,6 +31,9 @@ impl fmt::Display for SolveError {
                 write!(f, "more than {steps} steps before t = {t:.9e}; raise max_steps or loosen the tolerance")
             }
             SolveError::NonFinite { t } => write!(f, "the state became NaN or infinite at t = {t:.9e}"),
+            SolveError::SingularMatrix { t } => {
+                write!(f, "the iteration matrix I / (h gamma) - df/dy is singular at t = {t:.9e}, also after halving the step")
+            }
         }
     }
 }

@@ -5,7 +5,7 @@
 //!   resets), sign-change detection on step interpolants with the bracketing root finder
 //!   (`events`), a 1-DOF body between stops with restitution impacts, Zeno rest and Coulomb
 //!   stick-slip (`contact`), and the recording observer (`record`);
-//! - [`solver`]: the steppers (Euler, RK4, DOPRI5) behind one trait, the one [`Method`] type that
+//! - [`solver`]: the steppers (Euler, RK4, DOPRI5, RODAS) behind one trait, the one [`Method`] type that
 //!   names them, and the driver loop;
 //! - [`testsystems`]: systems with exact solutions (harmonic oscillator, bouncing ball, Coulomb block);
 //! - [`models`]: the gas injector (paper 001) and the needle-free jet injector (paper 000);

@@ -4,7 +4,7 @@
 //! itself (free flight / resting / stuck, magnetization branch, supply on / off). The solver sees
 //! only four things: the right-hand side in the current mode, the event functions active in the
 //! current mode, the reset that each event applies, and the next scheduled time event. This is the
-//! whole interface; a new model implements this trait and gets all three integrators, exact event
+//! whole interface; a new model implements this trait and gets every integrator, exact event
 //! location, the Zeno guard and the sweeps.
 
 use nalgebra::SVector;
@@ -40,7 +40,7 @@ impl Direction {
 /// method (docs/numerics.md: explicit Euler needs a rest rule tied to its step).
 #[derive(Clone, Copy, Debug)]
 pub struct EventCtx {
-    /// The fixed step of a fixed-step method; `None` for adaptive DOPRI5.
+    /// The fixed step of a fixed-step method; `None` for the adaptive DOPRI5 and RODAS.
     pub fixed_step: Option<f64>,
     /// The time resolution of event location at this instant: two events closer than this
     /// cannot be told apart (a flight shorter than it is a Zeno cascade's tail).

@@ -8,12 +8,14 @@
 mod adaptive;
 pub mod dopri5;
 pub mod fixed;
+pub mod rodas;
 
 use crate::error::{check_positive, check_range, SolveError};
 use crate::hybrid::events::{locate, EventMemory};
 use crate::hybrid::system::{Direction, EventCtx, Observer, State, System};
 use dopri5::Dopri5;
 use fixed::{FixedKind, FixedStep};
+use rodas::Rodas;
 
 /// Which integrator.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -24,6 +26,9 @@ pub enum Method {
     Rk4 { dt: f64 },
     /// Dormand-Prince 5(4) with Hairer's step control and dense output.
     Dopri5 { rtol: f64, atol: f64 },
+    /// RODAS, Hairer & Wanner's L-stable Rosenbrock method of order 4(3) with dense output, for
+    /// stiff problems; the same `rtol` / `atol` meaning and limits as DOPRI5.
+    Rodas { rtol: f64, atol: f64 },
 }
 
 /// Options shared by all integrators.
@@ -59,13 +64,15 @@ impl Options {
     /// caller's choice of step).
     pub fn for_prediction(method: Method) -> Options {
         match method {
-            Method::Dopri5 { .. } => Options { max_steps: PREDICTION_MAX_ADAPTIVE_STEPS, ..Options::default() },
+            Method::Dopri5 { .. } | Method::Rodas { .. } => Options { max_steps: PREDICTION_MAX_ADAPTIVE_STEPS, ..Options::default() },
             _ => Options::default(),
         }
     }
 }
 
-/// Work counters of one integration (docs/numerics.md: nfcn, nstep, naccpt, nrejct).
+/// Work counters of one integration (docs/numerics.md: nfcn, nstep, naccpt, nrejct, and for
+/// RODAS njac, ndec). `n_rhs` counts every evaluation of f, those of finite-difference
+/// Jacobians included.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Stats {
     pub n_rhs: usize,
@@ -73,6 +80,10 @@ pub struct Stats {
     pub n_accepted: usize,
     pub n_rejected: usize,
     pub n_events: usize,
+    /// Jacobian evaluations (RODAS; zero for the explicit methods).
+    pub n_jac: usize,
+    /// LU decompositions (RODAS; zero for the explicit methods).
+    pub n_lu: usize,
 }
 
 /// The end of an integration.
@@ -87,10 +98,10 @@ pub struct Solution<const N: usize> {
 
 impl Method {
     /// The integrator names a user may give (`"rk45"` is accepted for `"dopri5"`).
-    pub const NAMES: [&'static str; 3] = ["dopri5", "rk4", "euler"];
-    /// Allowed relative tolerance of DOPRI5, the same for every model.
+    pub const NAMES: [&'static str; 4] = ["dopri5", "rodas", "rk4", "euler"];
+    /// Allowed relative tolerance of DOPRI5 and RODAS, the same for every model.
     pub const RTOL_RANGE: (f64, f64) = (1e-14, 0.1);
-    /// Allowed absolute tolerance of DOPRI5, in the model's own (scaled) state units.
+    /// Allowed absolute tolerance of DOPRI5 and RODAS, in the model's own (scaled) state units.
     pub const ATOL_RANGE: (f64, f64) = (1e-300, 1.0);
     /// Allowed fixed step of RK4 and Euler at a model's edge, in milliseconds.
     pub const DT_MS_RANGE: (f64, f64) = (1e-9, 1.0);
@@ -100,6 +111,7 @@ impl Method {
     pub fn from_name(name: &str, rtol: f64, atol: f64, dt: f64) -> Result<Method, SolveError> {
         match name.to_ascii_lowercase().as_str() {
             "dopri5" | "rk45" => Ok(Method::Dopri5 { rtol, atol }),
+            "rodas" => Ok(Method::Rodas { rtol, atol }),
             "rk4" => Ok(Method::Rk4 { dt }),
             "euler" => Ok(Method::Euler { dt }),
             other => Err(SolveError::InvalidInput(format!(
@@ -113,7 +125,7 @@ impl Method {
     pub fn validate(&self) -> Result<(), SolveError> {
         match *self {
             Method::Euler { dt } | Method::Rk4 { dt } => check_positive("dt (fixed step)", dt).map(|_| ()),
-            Method::Dopri5 { rtol, atol } => {
+            Method::Dopri5 { rtol, atol } | Method::Rodas { rtol, atol } => {
                 check_range("rtol", rtol, 1e-14, 1.0)?;
                 check_range("atol", atol, 0.0, f64::MAX)?;
                 Ok(())
@@ -125,7 +137,7 @@ impl Method {
     /// for every model: [`Method::RTOL_RANGE`], [`Method::ATOL_RANGE`], [`Method::DT_MS_RANGE`].
     pub fn check_limits(&self) -> Result<(), SolveError> {
         match *self {
-            Method::Dopri5 { rtol, atol } => {
+            Method::Dopri5 { rtol, atol } | Method::Rodas { rtol, atol } => {
                 check_range("rtol", rtol, Method::RTOL_RANGE.0, Method::RTOL_RANGE.1)?;
                 check_range("atol", atol, Method::ATOL_RANGE.0, Method::ATOL_RANGE.1)?;
             }
@@ -142,7 +154,7 @@ impl Method {
         match self {
             Method::Euler { dt } => Method::Euler { dt: dt * units_per_ms },
             Method::Rk4 { dt } => Method::Rk4 { dt: dt * units_per_ms },
-            m @ Method::Dopri5 { .. } => m,
+            m @ (Method::Dopri5 { .. } | Method::Rodas { .. }) => m,
         }
     }
 
@@ -150,7 +162,7 @@ impl Method {
     pub fn fixed_step(&self) -> Option<f64> {
         match *self {
             Method::Euler { dt } | Method::Rk4 { dt } => Some(dt),
-            Method::Dopri5 { .. } => None,
+            Method::Dopri5 { .. } | Method::Rodas { .. } => None,
         }
     }
 }
@@ -191,6 +203,7 @@ pub fn integrate<const N: usize, S: System<N>, O: Observer<N>>(
         Method::Euler { dt } => run(sys, t0, y0, t_end, &mut FixedStep::new(FixedKind::Euler, dt, t0), method, opts, obs),
         Method::Rk4 { dt } => run(sys, t0, y0, t_end, &mut FixedStep::new(FixedKind::Rk4, dt, t0), method, opts, obs),
         Method::Dopri5 { rtol, atol } => run(sys, t0, y0, t_end, &mut Dopri5::new(rtol, atol, opts.h_max), method, opts, obs),
+        Method::Rodas { rtol, atol } => run(sys, t0, y0, t_end, &mut Rodas::new(rtol, atol, opts.h_max), method, opts, obs),
     }
 }
 
