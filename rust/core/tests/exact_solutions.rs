@@ -92,13 +92,13 @@ fn bouncing_ball_impact_times_apexes_and_rest_match_the_exact_solution() {
     let t1 = (2.0 * h0 / G).sqrt();
     let t_rest = t1 * (1.0 + e) / (1.0 - e);
     assert!((t_rest - 12.85).abs() < 0.01);
-    for method in [Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, Method::Rk4 { dt: 1e-3 }] {
+    for method in [Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, Method::Rodas { rtol: 1e-10, atol: 1e-12 }, Method::Rk4 { dt: 1e-3 }] {
         let (log, sys) = bounce(method, e, h0, 2.0 * t_rest);
         let impacts: Vec<_> = log.events.iter().filter(|ev| ev.1 == "impact_lower").collect();
         // T_(k+1) = T_k + 2 e^k t1; apex after impact k: e^(2k) h0 -> rebound speed e^k sqrt(2 g h0)
         let mut tk = t1;
         for (k, ev) in impacts.iter().take(20).enumerate() {
-            let tol = if matches!(method, Method::Dopri5 { .. }) { 1e-8 } else { 1e-6 };
+            let tol = if method.fixed_step().is_none() { 1e-8 } else { 1e-6 };
             assert!((ev.0 - tk).abs() < tol * (1.0 + k as f64), "impact {k}: {} vs {tk}", ev.0);
             let v_after = ev.3[1];
             let apex = v_after * v_after / (2.0 * G);
@@ -107,7 +107,7 @@ fn bouncing_ball_impact_times_apexes_and_rest_match_the_exact_solution() {
             tk += 2.0 * e.powi(k as i32 + 1) * t1;
         }
         let rest = log.events.iter().find(|ev| ev.1 == "rest_lower").expect("the ball comes to rest");
-        // DOPRI5 rests when the rebound drops below 1e-9 m/s; a fixed step rests once the flight
+        // DOPRI5 and RODAS rest when the rebound drops below 1e-9 m/s; a fixed step rests once the flight
         // is shorter than ~20 steps (v+ < 10 dt g), i.e. up to 20 dt / (1 - e) before T_inf.
         let tol = match method.fixed_step() { Some(dt) => 20.0 * dt / (1.0 - e), None => 1e-6 * t_rest };
         assert!(rest.0 <= t_rest + 1e-9 && t_rest - rest.0 < tol, "rest at {} vs {t_rest}", rest.0);
@@ -119,10 +119,12 @@ fn bouncing_ball_impact_times_apexes_and_rest_match_the_exact_solution() {
 
 #[test]
 fn energy_never_grows_across_an_impact() {
-    let (log, sys) = bounce(Method::Dopri5 { rtol: 1e-8, atol: 1e-10 }, 0.9, 3.0, 20.0);
-    assert!(log.events.len() > 20);
-    for ev in &log.events {
-        assert!(sys.energy(&ev.3) <= sys.energy(&ev.2) + 1e-12, "{ev:?}");
+    for method in [Method::Dopri5 { rtol: 1e-8, atol: 1e-10 }, Method::Rodas { rtol: 1e-8, atol: 1e-10 }] {
+        let (log, sys) = bounce(method, 0.9, 3.0, 20.0);
+        assert!(log.events.len() > 20);
+        for ev in &log.events {
+            assert!(sys.energy(&ev.3) <= sys.energy(&ev.2) + 1e-12, "{ev:?}");
+        }
     }
 }
 
@@ -131,7 +133,7 @@ fn coulomb_block_stops_at_the_analytic_time_and_place_and_stays_stuck() {
     // m x'' = -mu m g sign(v), v0 = 3: stops at t = v0/(mu g) at x = v0^2 / (2 mu g).
     let mu_g = 2.0;
     let p = OscillatorParams { friction: mu_g, ..Default::default() };
-    for method in [Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, Method::Euler { dt: 1e-3 }, Method::Rk4 { dt: 1e-2 }] {
+    for method in [Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, Method::Rodas { rtol: 1e-10, atol: 1e-12 }, Method::Euler { dt: 1e-3 }, Method::Rk4 { dt: 1e-2 }] {
         let mut sys = Oscillator::new(p, 0.0, 3.0).unwrap();
         let mut log = Log::default();
         let sol = integrate(&mut sys, 0.0, State::<2>::new(0.0, 3.0), 10.0, method, &Options::default(), &mut log).unwrap();
@@ -152,19 +154,21 @@ fn coulomb_block_stops_at_the_analytic_time_and_place_and_stays_stuck() {
 fn spring_block_with_coulomb_friction_loses_two_f_over_k_per_half_cycle() {
     // m = k = 1, F = 0.1, x0 = 1.05: turning points 1.05, -0.85, 0.65, -0.45, 0.25, -0.05 (stuck there).
     let p = OscillatorParams { stiffness: 1.0, friction: 0.1, ..Default::default() };
-    let mut sys = Oscillator::new(p, 1.05, 0.0).unwrap();
-    let mut log = Log::default();
-    let sol = integrate(&mut sys, 0.0, State::<2>::new(1.05, 0.0), 40.0, Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, &Options::default(), &mut log).unwrap();
-    let turns: Vec<f64> = log.events.iter().map(|ev| ev.3[0]).collect();
-    let expected = [-0.85, 0.65, -0.45, 0.25, -0.05];
-    assert_eq!(turns.len(), expected.len(), "{:?}", log.events);
-    for (k, (a, b)) in turns.iter().zip(expected).enumerate() {
-        assert!((a - b).abs() < 1e-8, "turn {k}: {a} vs {b}");
-        // each half cycle lasts exactly pi
-        assert!((log.events[k].0 - std::f64::consts::PI * (k + 1) as f64).abs() < 1e-8);
+    for method in [Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, Method::Rodas { rtol: 1e-10, atol: 1e-12 }] {
+        let mut sys = Oscillator::new(p, 1.05, 0.0).unwrap();
+        let mut log = Log::default();
+        let sol = integrate(&mut sys, 0.0, State::<2>::new(1.05, 0.0), 40.0, method, &Options::default(), &mut log).unwrap();
+        let turns: Vec<f64> = log.events.iter().map(|ev| ev.3[0]).collect();
+        let expected = [-0.85, 0.65, -0.45, 0.25, -0.05];
+        assert_eq!(turns.len(), expected.len(), "{method:?}: {:?}", log.events);
+        for (k, (a, b)) in turns.iter().zip(expected).enumerate() {
+            assert!((a - b).abs() < 1e-8, "{method:?}: turn {k}: {a} vs {b}");
+            // each half cycle lasts exactly pi
+            assert!((log.events[k].0 - std::f64::consts::PI * (k + 1) as f64).abs() < 1e-8);
+        }
+        assert_eq!(log.events.last().unwrap().1, "stick");
+        assert!((sol.y[0] + 0.05).abs() < 1e-8);
     }
-    assert_eq!(log.events.last().unwrap().1, "stick");
-    assert!((sol.y[0] + 0.05).abs() < 1e-8);
 }
 
 /// A system with one state-free clock and a user event function g(t), for event-layer tests.
@@ -215,11 +219,13 @@ fn two_crossings_inside_one_large_step_are_both_found() {
     assert_eq!(fired.len(), 2, "{fired:?}");
     // The crossings are those of RK4's own interpolant (Hermite cubic, ~1e-4 off at dt = 0.5).
     assert!((fired[0] - (tp - half)).abs() < 5e-3 && (fired[1] - (tp + half)).abs() < 5e-3, "{fired:?}");
-    // Exact root location on the same run with DOPRI5:
-    let mut sys = Clock { g: |_t, y: &State<2>| y[0] - 0.999, dir: Direction::Either, fired: vec![], time_event: None };
-    integrate(&mut sys, 0.3, State::<2>::new(0.3f64.cos(), -0.3f64.sin()), 7.3, Method::Dopri5 { rtol: 1e-12, atol: 1e-14 }, &Options::default(), &mut NoObserver).unwrap();
-    assert_eq!(sys.fired.len(), 2);
-    assert!((sys.fired[0] - (tp - half)).abs() < 1e-9 && (sys.fired[1] - (tp + half)).abs() < 1e-9, "{:?}", sys.fired);
+    // Exact root location on the same run with DOPRI5 and with RODAS (on its dense output):
+    for method in [Method::Dopri5 { rtol: 1e-12, atol: 1e-14 }, Method::Rodas { rtol: 1e-12, atol: 1e-14 }] {
+        let mut sys = Clock { g: |_t, y: &State<2>| y[0] - 0.999, dir: Direction::Either, fired: vec![], time_event: None };
+        integrate(&mut sys, 0.3, State::<2>::new(0.3f64.cos(), -0.3f64.sin()), 7.3, method, &Options::default(), &mut NoObserver).unwrap();
+        assert_eq!(sys.fired.len(), 2, "{method:?}");
+        assert!((sys.fired[0] - (tp - half)).abs() < 1e-9 && (sys.fired[1] - (tp + half)).abs() < 1e-9, "{method:?}: {:?}", sys.fired);
+    }
 }
 
 #[test]
@@ -234,23 +240,27 @@ fn an_event_on_a_step_boundary_fires_once() {
 fn an_event_at_t0_fires_when_moving_through_zero_and_not_when_leaving_it() {
     // A ball on the floor moving down bounces at once; moving up it does not.
     let p = OscillatorParams { force: -G, lower: Some(0.0), e_lower: 0.5, ..Default::default() };
-    let mut down = Oscillator::new(p, 0.0, -2.0).unwrap();
-    let mut log = Log::default();
-    integrate(&mut down, 0.0, State::<2>::new(0.0, -2.0), 0.1, Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, &Options::default(), &mut log).unwrap();
-    assert_eq!(log.events[0].0, 0.0);
-    assert_eq!(log.events[0].3[1], 1.0);
-    let mut up = Oscillator::new(p, 0.0, 2.0).unwrap();
-    let mut log = Log::default();
-    integrate(&mut up, 0.0, State::<2>::new(0.0, 2.0), 0.3, Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, &Options::default(), &mut log).unwrap();
-    assert!(log.events.is_empty(), "{:?}", log.events);
+    for method in [Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, Method::Rodas { rtol: 1e-10, atol: 1e-12 }] {
+        let mut down = Oscillator::new(p, 0.0, -2.0).unwrap();
+        let mut log = Log::default();
+        integrate(&mut down, 0.0, State::<2>::new(0.0, -2.0), 0.1, method, &Options::default(), &mut log).unwrap();
+        assert_eq!(log.events[0].0, 0.0);
+        assert_eq!(log.events[0].3[1], 1.0);
+        let mut up = Oscillator::new(p, 0.0, 2.0).unwrap();
+        let mut log = Log::default();
+        integrate(&mut up, 0.0, State::<2>::new(0.0, 2.0), 0.3, method, &Options::default(), &mut log).unwrap();
+        assert!(log.events.is_empty(), "{method:?}: {:?}", log.events);
+    }
 }
 
 #[test]
 fn time_events_are_hit_exactly() {
     let te = 1.0 / 3.0;
-    let mut sys = Clock { g: |_t, _y: &State<2>| 1.0, dir: Direction::Falling, fired: vec![], time_event: Some(te) };
-    integrate(&mut sys, 0.0, State::<2>::new(1.0, 0.0), 1.0, Method::Dopri5 { rtol: 1e-6, atol: 1e-9 }, &Options::default(), &mut NoObserver).unwrap();
-    assert_eq!(sys.fired, vec![-te]);
+    for method in [Method::Dopri5 { rtol: 1e-6, atol: 1e-9 }, Method::Rodas { rtol: 1e-6, atol: 1e-9 }] {
+        let mut sys = Clock { g: |_t, _y: &State<2>| 1.0, dir: Direction::Falling, fired: vec![], time_event: Some(te) };
+        integrate(&mut sys, 0.0, State::<2>::new(1.0, 0.0), 1.0, method, &Options::default(), &mut NoObserver).unwrap();
+        assert_eq!(sys.fired, vec![-te]);
+    }
     let mut sys = Clock { g: |_t, _y: &State<2>| 1.0, dir: Direction::Falling, fired: vec![], time_event: Some(te) };
     integrate(&mut sys, 0.0, State::<2>::new(1.0, 0.0), 1.0, Method::Euler { dt: 0.1 }, &Options::default(), &mut NoObserver).unwrap();
     assert_eq!(sys.fired, vec![-te]);
@@ -261,16 +271,18 @@ fn a_cascade_without_a_rest_rule_still_ends_at_the_accumulation_time() {
     // rest_speed = 0: the cascade runs until the flights drop below what the event layer can
     // resolve, then the ball rests just before T_inf = t1 (1 + e) / (1 - e), never falling through.
     let p = OscillatorParams { force: -G, lower: Some(0.0), e_lower: 0.5, rest_speed: 0.0, ..Default::default() };
-    let mut sys = Oscillator::new(p, 1.0, 0.0).unwrap();
-    let mut log = Log { min_x: 1.0, max_x: 1.0, ..Default::default() };
-    integrate(&mut sys, 0.0, State::<2>::new(1.0, 0.0), 10.0, Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, &Options::default(), &mut log).unwrap();
-    let t_inf = (2.0 / G).sqrt() * 3.0;
-    let rest = log.events.iter().find(|ev| ev.1 == "rest_lower").expect("rests");
-    // It rests once the next flight is shorter than 100 event time resolutions (1e-12 x 10 s):
-    // the remaining flights add up to less than that over (1 - e).
-    let remaining_bound = 100.0 * 1e-12 * 10.0 / (1.0 - 0.5);
-    assert!(rest.0 <= t_inf + 1e-12 && t_inf - rest.0 < remaining_bound, "{} vs {t_inf}", rest.0);
-    assert!(log.min_x >= -1e-15, "{}", log.min_x);
+    for method in [Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, Method::Rodas { rtol: 1e-10, atol: 1e-12 }] {
+        let mut sys = Oscillator::new(p, 1.0, 0.0).unwrap();
+        let mut log = Log { min_x: 1.0, max_x: 1.0, ..Default::default() };
+        integrate(&mut sys, 0.0, State::<2>::new(1.0, 0.0), 10.0, method, &Options::default(), &mut log).unwrap();
+        let t_inf = (2.0 / G).sqrt() * 3.0;
+        let rest = log.events.iter().find(|ev| ev.1 == "rest_lower").expect("rests");
+        // It rests once the next flight is shorter than 100 event time resolutions (1e-12 x 10 s):
+        // the remaining flights add up to less than that over (1 - e).
+        let remaining_bound = 100.0 * 1e-12 * 10.0 / (1.0 - 0.5);
+        assert!(rest.0 <= t_inf + 1e-12 && t_inf - rest.0 < remaining_bound, "{method:?}: {} vs {t_inf}", rest.0);
+        assert!(log.min_x >= -1e-15, "{method:?}: {}", log.min_x);
+    }
 }
 
 /// Two modes whose event functions hand the same zero back and forth: every reset makes the
@@ -297,14 +309,16 @@ impl System<2> for PingPong {
 
 #[test]
 fn too_many_events_at_one_instant_is_a_zeno_error_not_a_hang() {
-    let mut sys = PingPong { mode: 0 };
-    let r = integrate(&mut sys, 0.0, State::<2>::new(1.0, 0.0), 10.0, Method::Dopri5 { rtol: 1e-8, atol: 1e-10 }, &Options::default(), &mut NoObserver);
-    match r {
-        Err(SolveError::Zeno { t, count }) => {
-            assert!((t - 1.0).abs() < 1e-9);
-            assert!(count > Options::default().max_events_per_instant);
+    for method in [Method::Dopri5 { rtol: 1e-8, atol: 1e-10 }, Method::Rodas { rtol: 1e-8, atol: 1e-10 }] {
+        let mut sys = PingPong { mode: 0 };
+        let r = integrate(&mut sys, 0.0, State::<2>::new(1.0, 0.0), 10.0, method, &Options::default(), &mut NoObserver);
+        match r {
+            Err(SolveError::Zeno { t, count }) => {
+                assert!((t - 1.0).abs() < 1e-9);
+                assert!(count > Options::default().max_events_per_instant);
+            }
+            other => panic!("expected a Zeno error with {method:?}, got {other:?}"),
         }
-        other => panic!("expected a Zeno error, got {other:?}"),
     }
 }
 
