@@ -12,7 +12,8 @@ from jetcore.models.oscillator import bouncing_ball, bouncing_ball_exact, simula
 G = 9.81
 
 
-@pytest.mark.parametrize("integrator,dt,tol", [("dopri5", None, 1e-8), ("rk4", 1e-3, 1e-6), ("euler", 1e-5, 2e-2)])
+@pytest.mark.parametrize("integrator,dt,tol", [("dopri5", None, 1e-8), ("rodas", None, 1e-8), ("rk4", 1e-3, 1e-6),
+                                               ("euler", 1e-5, 2e-2)])
 def test_bouncing_ball_impact_times_match_the_exact_ones(integrator, dt, tol):
     kw = {"integrator": integrator, "rtol": 1e-10, "atol": 1e-12}
     if dt:
@@ -50,17 +51,20 @@ def test_convergence_orders(integrator, dt, order):
     assert abs(p - order) < 0.1, p
 
 
-def test_dopri5_global_error_falls_with_tolerance():
+@pytest.mark.parametrize("integrator", ["dopri5", "rodas"])
+def test_adaptive_global_error_falls_with_tolerance(integrator):
     errs = []
     for rtol in (1e-5, 1e-7, 1e-9, 1e-11):
-        run = simulate_oscillator(x0=1.0, v0=0.0, t_end=10.0, stiffness=1.0, rtol=rtol, atol=rtol * 1e-3)
+        run = simulate_oscillator(x0=1.0, v0=0.0, t_end=10.0, stiffness=1.0, rtol=rtol, atol=rtol * 1e-3,
+                                  integrator=integrator)
         errs.append(abs(run.x[-1] - math.cos(10.0)))
     assert all(b < a / 10 for a, b in zip(errs, errs[1:])), errs
 
 
-def test_coulomb_block_stops_at_the_analytic_time_and_stays_stuck():
+@pytest.mark.parametrize("integrator", ["dopri5", "rodas"])
+def test_coulomb_block_stops_at_the_analytic_time_and_stays_stuck(integrator):
     mu_g, v0 = 1.5, 3.0
-    run = simulate_oscillator(x0=0.0, v0=v0, t_end=10.0, friction=mu_g, rtol=1e-10, atol=1e-12)
+    run = simulate_oscillator(x0=0.0, v0=v0, t_end=10.0, friction=mu_g, rtol=1e-10, atol=1e-12, integrator=integrator)
     assert [e.kind for e in run.events] == ["stick"]
     assert run.events[0].t == pytest.approx(v0 / mu_g, abs=1e-9)
     assert run.x[-1] == pytest.approx(v0**2 / (2 * mu_g), abs=1e-9)
@@ -73,7 +77,7 @@ bodies = st.fixed_dictionaries({
     "friction": st.floats(0.0, 3.0),
     "stiffness": st.floats(0.0, 50.0),
     "upper": st.floats(0.5, 30.0),
-    "integrator": st.sampled_from(["dopri5", "rk4", "euler"]),
+    "integrator": st.sampled_from(["dopri5", "rodas", "rk4", "euler"]),
 })
 
 
@@ -93,7 +97,7 @@ def test_random_bodies_between_two_stops_keep_the_invariants(b):
 
     for ev in run.events:
         assert energy(ev.x_after, ev.v_after) <= energy(ev.x_before, ev.v_before) + 1e-9, ev
-    slack = 1e-9 if b["integrator"] == "dopri5" else 1e-3
+    slack = 1e-9 if b["integrator"] in ("dopri5", "rodas") else 1e-3
     assert run.x.min() >= -slack and run.x.max() <= upper + slack
     assert run.t[-1] == pytest.approx(6.0)
 

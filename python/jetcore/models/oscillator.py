@@ -80,8 +80,8 @@ def simulate_oscillator(
 ) -> OscillatorRun:
     """Integrate m x'' = -k x - c x' + force - friction sign(v) from (x0, v0) to ``t_end``.
 
-    ``integrator`` is ``"dopri5"`` (adaptive, ``rtol``/``atol``), ``"rk4"`` or ``"euler"``
-    (fixed step ``dt``). Raises ``ValueError`` for out-of-range input (restitution outside
+    ``integrator`` is ``"dopri5"`` or ``"rodas"`` (adaptive, ``rtol``/``atol``; RODAS for stiff
+    bodies), ``"rk4"`` or ``"euler"`` (fixed step ``dt``). Raises ``ValueError`` for out-of-range input (restitution outside
     [0, 1], negative step or tolerance, NaN, start outside the stops, unknown integrator).
     """
     st = None

@@ -58,7 +58,8 @@ pub fn finite(name: &str, v: f64) -> PyResult<f64> {
     }
 }
 
-/// The solver's work counters as a dict (n_rhs, n_steps, n_accepted, n_rejected, n_events).
+/// The solver's work counters as a dict (n_rhs, n_steps, n_accepted, n_rejected, n_events, and
+/// RODAS's n_jac, n_lu).
 pub fn stats_dict<'py>(py: Python<'py>, s: &Stats) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("n_rhs", s.n_rhs)?;
@@ -66,6 +67,8 @@ pub fn stats_dict<'py>(py: Python<'py>, s: &Stats) -> PyResult<Bound<'py, PyDict
     d.set_item("n_accepted", s.n_accepted)?;
     d.set_item("n_rejected", s.n_rejected)?;
     d.set_item("n_events", s.n_events)?;
+    d.set_item("n_jac", s.n_jac)?;
+    d.set_item("n_lu", s.n_lu)?;
     Ok(d)
 }
 

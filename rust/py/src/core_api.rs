@@ -11,7 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// The integrators every model accepts and the limits of their numbers (the same for every
-/// model): `names`, `aliases` (alias -> name), `rtol`, `atol` (DOPRI5) and `dt_ms` (the fixed
+/// model): `names`, `aliases` (alias -> name), `rtol`, `atol` (DOPRI5, RODAS) and `dt_ms` (the fixed
 /// step of RK4 / Euler, ms) as (lowest, highest) allowed.
 #[pyfunction]
 fn integrators<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {

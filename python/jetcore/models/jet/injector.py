@@ -292,8 +292,10 @@ class JetInjector:
         ``voltage_trace=(t_ms, volts)``, linearly interpolated (times strictly increasing,
         held at the end values outside). ``t_end_ms`` defaults to the pulse end + 10 ms (step)
         or the last trace time. ``friction``: 'regularized' (paper eq. 5) or 'stick-slip'
-        (exact). ``integrator``: 'dopri5' (``rtol``; ``atol`` in the state's solver units A,
-        mm, m/s, MPa, uL, N, default 1e-3 rtol) or 'rk4' / 'euler' (fixed ``dt_ms``).
+        (exact). ``integrator``: 'dopri5' or 'rodas' (``rtol``; ``atol`` in the state's solver
+        units A, mm, m/s, MPa, uL, N, default 1e-3 rtol; RODAS pays only for a stiff time
+        constant such as a short eddy-current lag, docs/numerics.md) or 'rk4' / 'euler' (fixed
+        ``dt_ms``).
         ``sample_times_ms``: return the state at these times (dense output, non-decreasing,
         within [0, t_end_ms]) instead of at every step. ``energy``: add the energy budget."""
         drive, t_end_default = self._drive_args(voltage, duration_ms, voltage_trace)
