@@ -18,10 +18,25 @@ from typing import Any, Dict, List, Mapping, Optional, Protocol, Sequence
 
 import numpy as np
 
-__all__ = ["Layout", "FitProblem", "Problem", "ModelProblem", "FIT_RTOL"]
+__all__ = ["Layout", "FitProblem", "Problem", "ModelProblem", "FIT_RTOL", "FIT_INTEGRATOR"]
 
 #: Tight default tolerance for fits: finite differences must see the parameters, not the steps.
 FIT_RTOL = 1e-8
+
+#: The integrator of every prediction behind a fit, a comparison or a diagnosis, for both models
+#: (the one place it is chosen; a problem's ``integrator=`` overrides it). DOPRI5, not RODAS,
+#: also for the jet injector whose regularised friction is stiff near rest: where that limits
+#: DOPRI5's step (the piston creeping inside the regularisation band), RODAS's step is limited
+#: as much by accuracy (the velocity there is a fast component held to atol, on which Rosenbrock
+#: methods lose order), and elsewhere both follow the motion (a stick-slip oscillation at the
+#: stiff set), so RODAS takes as many steps, at 17 right-hand sides each instead of 6. Measured with benchmarks/stiff_jet.py (3 step experiments, 1806 observations, 9 parameter
+#: sets, serial): at rtol 1e-8 RODAS takes 3.7x DOPRI5's time at the spec defaults and 4.1x at the
+#: stiff friction set of a diagnosis (preload 44.8 N), at rtol 1e-6 1.9x and 2.4x; DOPRI5 at 1e-8
+#: (positions within 4e-7 mm of the reference) is even faster than RODAS at 1e-6 (within 1e-5 mm).
+#: RODAS pays only for a stiff linear time constant (an eddy-current lag below ~2e-3 ms; 11-50x
+#: faster at 1e-4 ms), where predictions interpolate to the model at 0 anyway (stiff_floors).
+#: docs/numerics.md, "Stiffness".
+FIT_INTEGRATOR = "dopri5"
 
 
 @dataclass(frozen=True)
@@ -89,7 +104,7 @@ class ModelProblem:
 
     kind: str = ""
 
-    def __init__(self, model, data, *, custom: Sequence = (), integrator: str = "dopri5",
+    def __init__(self, model, data, *, custom: Sequence = (), integrator: str = FIT_INTEGRATOR,
                  rtol: float = FIT_RTOL, parallel: bool = True, **options):
         self.model = model
         self.data = data
