@@ -58,7 +58,7 @@ fn euler_converges_with_order_one_and_rk4_with_order_four() {
 }
 
 #[test]
-fn dense_output_of_dopri5_is_fourth_order_accurate_between_steps() {
+fn dense_output_of_dopri5_and_rodas_is_accurate_between_steps() {
     struct Dense(f64);
     impl Observer<2> for Dense {
         fn step(&mut self, t0: f64, t1: f64, dense: &dyn Fn(f64) -> State<2>) {
@@ -68,10 +68,13 @@ fn dense_output_of_dopri5_is_fourth_order_accurate_between_steps() {
             }
         }
     }
-    let mut obs = Dense(0.0);
-    let mut sys = harmonic();
-    integrate(&mut sys, 0.0, State::<2>::new(1.0, 0.0), 10.0, Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, &Options::default(), &mut obs).unwrap();
-    assert!(obs.0 < 1e-8, "dense error {}", obs.0);
+    // DOPRI5's dense output is of order 4, RODAS's of order 3 (rodas.f's CONTRO).
+    for method in [Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, Method::Rodas { rtol: 1e-10, atol: 1e-12 }] {
+        let mut obs = Dense(0.0);
+        let mut sys = harmonic();
+        integrate(&mut sys, 0.0, State::<2>::new(1.0, 0.0), 10.0, method, &Options::default(), &mut obs).unwrap();
+        assert!(obs.0 < 1e-8, "{method:?}: dense error {}", obs.0);
+    }
 }
 
 fn ball(e: f64, h0: f64) -> Oscillator {

@@ -209,20 +209,3 @@ fn rodas_tolerances_are_checked_like_dopri5s() {
     assert!(Method::Rodas { rtol: 1e-6, atol: 1e-9 }.check_limits().is_ok());
     assert_eq!(Method::Rodas { rtol: 1e-6, atol: 1e-9 }.fixed_step(), None);
 }
-
-#[test]
-fn dense_output_of_rodas_is_accurate_between_steps() {
-    struct Dense(f64);
-    impl Observer<2> for Dense {
-        fn step(&mut self, t0: f64, t1: f64, dense: &dyn Fn(f64) -> State<2>) {
-            for j in 1..4 {
-                let t = t0 + (t1 - t0) * j as f64 / 4.0;
-                self.0 = self.0.max((dense(t)[0] - t.cos()).abs());
-            }
-        }
-    }
-    let mut obs = Dense(0.0);
-    let mut sys = harmonic();
-    integrate(&mut sys, 0.0, State::<2>::new(1.0, 0.0), 10.0, rodas(1e-10), &Options::default(), &mut obs).unwrap();
-    assert!(obs.0 < 1e-8, "dense error {}", obs.0);
-}

@@ -3,7 +3,7 @@
 //! control (SAFE = 0.9, FAC1 = 0.2, FAC2 = 10, BETA = 0.04), initial-step selection (HINIT) and
 //! Shampine's fourth-order dense output (CONTD5), with FSAL reuse between accepted steps.
 
-use super::adaptive::{initial_step, rms_scaled, StepLimits};
+use super::adaptive::{accepted_proposal, initial_step, rejected_proposal, step_error, trial_step, StepLimits};
 use super::{Stats, Stepper};
 use crate::error::SolveError;
 use crate::hybrid::system::{State, System};
@@ -110,12 +110,7 @@ impl<const N: usize> Stepper<N> for Dopri5<N> {
 
     fn step<S: System<N>>(&mut self, sys: &S, t: f64, y: &State<N>, t_limit: f64) -> Result<(f64, State<N>), SolveError> {
         loop {
-            let remaining = t_limit - t;
-            let clamped = self.h >= remaining;
-            let h = if clamped { remaining } else { self.h };
-            if !(h > 16.0 * f64::EPSILON * t.abs().max(1e-300)) {
-                return Err(SolveError::StepTooSmall { t, h });
-            }
+            let (h, clamped) = trial_step(self.h, t, t_limit)?;
             let k1 = self.f0;
             let k2 = sys.rhs(t + C2 * h, &(y + k1 * (A21 * h)));
             let k3 = sys.rhs(t + C3 * h, &(y + (k1 * A31 + k2 * A32) * h));
@@ -131,28 +126,15 @@ impl<const N: usize> Stepper<N> for Dopri5<N> {
             self.stats.n_steps += 1;
 
             let err_vec = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
-            let sk = y.zip_map(&y1, |a, b| self.atol + self.rtol * a.abs().max(b.abs()));
-            let mut err = rms_scaled(&err_vec, &sk);
-            if !err.is_finite() || !y1.iter().all(|v| v.is_finite()) {
-                err = f64::INFINITY;
-            }
+            let err = step_error(&err_vec, y, &y1, self.rtol, self.atol);
 
             // PI step-size control (dopri5.f, labels 76-77).
             let fac11 = err.powf(EXPO1);
             if err <= 1.0 {
                 let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC2, 1.0 / FAC1);
-                let mut h_new = h / fac;
-                if self.last_rejected {
-                    h_new = h_new.min(h);
-                }
-                // A step shortened to land on a time event says little about the next one: keep
-                // the earlier proposal if it is longer (a too-long try is simply rejected).
-                if clamped {
-                    h_new = h_new.max(self.h);
-                }
+                self.h = accepted_proposal(h / fac, h, self.h, self.last_rejected, clamped, self.h_max);
                 self.facold = err.max(1e-4);
                 self.last_rejected = false;
-                self.h = h_new.min(self.h_max);
                 self.stats.n_accepted += 1;
 
                 // Dense output coefficients (CONTD5).
@@ -173,10 +155,7 @@ impl<const N: usize> Stepper<N> for Dopri5<N> {
             self.stats.n_rejected += 1;
             self.last_rejected = true;
             let shrink = if err.is_finite() { (fac11 / SAFE).min(1.0 / FAC1) } else { 1.0 / FAC1 };
-            self.h = h / shrink;
-            if !err.is_finite() && self.h < 1e-300 {
-                return Err(SolveError::NonFinite { t });
-            }
+            self.h = rejected_proposal(h, shrink, err, t)?;
         }
     }
 

@@ -24,7 +24,7 @@
 //! W-method), and keeping it across accepted steps costs more rejections than it saves
 //! (docs/numerics.md gives the measurement).
 
-use super::adaptive::{initial_step, rms_scaled, StepLimits};
+use super::adaptive::{accepted_proposal, initial_step, rejected_proposal, step_error, trial_step, StepLimits};
 use super::{Stats, Stepper};
 use crate::error::SolveError;
 use crate::hybrid::system::{State, System};
@@ -234,12 +234,7 @@ impl<const N: usize> Stepper<N> for Rodas<N> {
         }
         let mut singular = 0;
         loop {
-            let remaining = t_limit - t;
-            let clamped = self.h >= remaining;
-            let h = if clamped { remaining } else { self.h };
-            if !(h > 16.0 * f64::EPSILON * t.abs().max(1e-300)) {
-                return Err(SolveError::StepTooSmall { t, h });
-            }
+            let (h, clamped) = trial_step(self.h, t, t_limit)?;
             if !self.decompose(h) {
                 // rodas.f, label 80: halve the step, give up after five singular matrices.
                 singular += 1;
@@ -273,11 +268,7 @@ impl<const N: usize> Stepper<N> for Rodas<N> {
             self.stats.n_rhs += 5;
             self.stats.n_steps += 1;
 
-            let sk = y.zip_map(&y1, |a, b| self.atol + self.rtol * a.abs().max(b.abs()));
-            let mut err = rms_scaled(&u6, &sk);
-            if !err.is_finite() || !y1.iter().all(|v| v.is_finite()) {
-                err = f64::INFINITY;
-            }
+            let err = step_error(&u6, y, &y1, self.rtol, self.atol);
 
             // Step-size proposal (rodas.f, "COMPUTATION OF HNEW"): 0.2 <= h_new / h <= 6.
             let mut fac = (err.powf(0.25) / SAFE).clamp(FAC2, FAC1);
@@ -288,17 +279,8 @@ impl<const N: usize> Stepper<N> for Rodas<N> {
                     fac = fac.max(fac_gus);
                 }
                 self.accepted = Some((h, err.max(1e-2)));
-                let mut h_new = h / fac;
-                if self.last_rejected {
-                    h_new = h_new.min(h);
-                }
-                // A step shortened to land on a time event says little about the next one: keep
-                // the earlier proposal if it is longer (a too-long try is simply rejected).
-                if clamped {
-                    h_new = h_new.max(self.h);
-                }
+                self.h = accepted_proposal(h / fac, h, self.h, self.last_rejected, clamped, self.h_max);
                 self.last_rejected = false;
-                self.h = h_new.min(self.h_max);
                 self.stats.n_accepted += 1;
 
                 self.cont = [
@@ -317,10 +299,8 @@ impl<const N: usize> Stepper<N> for Rodas<N> {
             }
             self.stats.n_rejected += 1;
             self.last_rejected = true;
-            self.h = if err.is_finite() { h / fac } else { h / FAC1 };
-            if !err.is_finite() && self.h < 1e-300 {
-                return Err(SolveError::NonFinite { t });
-            }
+            // (An infinite error has asked for the largest shrink, FAC1.)
+            self.h = rejected_proposal(h, fac, err, t)?;
         }
     }
 
