@@ -320,3 +320,24 @@ impl<const N: usize> Stepper<N> for Rodas<N> {
         self.stats
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn factors_solve_with_row_pivoting_and_report_a_singular_matrix() {
+        // A zero leading entry forces a row swap at the first step.
+        let a = SMatrix::<f64, 4, 4>::from_row_slice(&[
+            0.0, 2.0, 1.0, -1.0, //
+            3.0, -1.0, 0.5, 2.0, //
+            1.0, 1.0, 4.0, 0.0, //
+            -2.0, 0.5, 1.0, 5.0,
+        ]);
+        let x = State::<4>::new(1.0, -2.0, 0.5, 3.0);
+        let got = Factors::new(a).expect("regular").solve(a * x);
+        assert!((got - x).amax() < 1e-14, "{got:?}");
+        let singular = SMatrix::<f64, 3, 3>::from_row_slice(&[1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 1.0, 1.0]);
+        assert!(Factors::new(singular).is_none());
+    }
+}
