@@ -24,6 +24,9 @@
 //! W-method), and keeping it across accepted steps costs more rejections than it saves
 //! (docs/numerics.md gives the measurement).
 
+// The coefficients keep rodas.f's 16 printed digits, a few beyond what f64 holds.
+#![allow(clippy::excessive_precision)]
+
 use super::adaptive::{accepted_proposal, initial_step, rejected_proposal, step_error, trial_step, StepLimits};
 use super::{Stats, Stepper};
 use crate::error::SolveError;
