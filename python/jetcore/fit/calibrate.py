@@ -12,17 +12,21 @@ settings are the model's (its kind's ``fit_settings``, chosen from the model's n
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
+from collections.abc import Iterable
 from typing import Any, Callable, Optional, Sequence, Union
 
 import numpy as np
 
+from jetcore import arguments as arg
 from jetcore._json import json_safe
 from jetcore.data.table import Measurements
 from jetcore.fit.compare import Comparison, check_data, comparison
 from jetcore.fit.engine import FitResult, fit
 from jetcore.fit.parameters import Parameter
+from jetcore.fit.staged import smooth_part, staged_fit
 from jetcore.models import registry
 
 __all__ = ["CalibrationReport", "calibrate_model", "free_parameters", "parse_free",
@@ -41,7 +45,7 @@ def parse_free(spec: Union[str, Parameter], model, custom: Sequence = ()) -> Par
     if isinstance(spec, Parameter):
         return spec
     if not isinstance(spec, str):
-        raise TypeError(f"a free parameter is a name, 'NAME=LO:HI' or a Parameter; got {spec!r}")
+        raise TypeError(f"a free parameter is a name, 'NAME=LO:HI' or a Parameter; got {arg.short(spec)}")
     kind = registry.kind_of(model)
     known = kind.known_free(custom)
     name, sep, bounds = (part.strip() for part in spec.partition("="))
@@ -70,8 +74,12 @@ def free_parameters(model, free=None, custom: Sequence = ()) -> list:
         items = kind.default_free()
     elif isinstance(free, (str, Parameter)):
         items = [free]
-    else:
+    elif isinstance(free, Iterable):
         items = list(free)
+    else:
+        raise TypeError(f"free must be None, a name, 'NAME=LO:HI' or a sequence of them; got {arg.short(free)}")
+    if not items:
+        raise ValueError("free is empty: name at least one free parameter (or None: the model's default set)")
     out = [parse_free(item, model, custom) for item in items]
     names = [p.name for p in out]
     repeated = sorted({n for n in names if names.count(n) > 1})
@@ -218,6 +226,28 @@ class CalibrationReport:
         return comparison_figure(sections, path)
 
 
+def _with_staged(problem, smooth, free, direct: FitResult, max_calls, progress, settings) -> FitResult:
+    """The better of ``direct`` and a staged fit from the same start; the result keeps the
+    start's values and predictions, and counts the model calls and time of both."""
+    settings = {k: v for k, v in settings.items() if k != "start_spread"}
+    done = [direct.n_model_calls]  # progress counts the calls of every fit in one sequence
+
+    def one(prob, fr):
+        report = None if progress is None else (lambda calls, cost: progress(done[0] + calls, cost))
+        r = fit(prob, fr, max_calls=max_calls, progress=report, **settings)
+        done[0] += r.n_model_calls
+        return r
+
+    staged, _, first = staged_fit(problem, smooth, free, {}, one)
+    calls = direct.n_model_calls + first.n_model_calls + staged.n_model_calls
+    seconds = direct.seconds + first.seconds + staged.seconds
+    starts = direct.starts + [{"x0": "staged", "cost": staged.cost, "x": staged.values.tolist()}]
+    best = staged if staged.cost < direct.cost else direct
+    return dataclasses.replace(best, initial_values=direct.initial_values, initial_predicted=direct.initial_predicted,
+                               n_model_calls=calls, seconds=seconds, starts=starts,
+                               interrupted=first.interrupted or staged.interrupted)
+
+
 def calibrate_model(
     model,
     data: Measurements,
@@ -234,6 +264,7 @@ def calibrate_model(
     progress: Optional[Callable[[int, float], None]] = None,
     zone_boundary_ms: Optional[float] = None,
     time_windows_ms: Optional[Sequence[float]] = None,
+    staged: bool = True,
     **problem_options,
 ) -> CalibrationReport:
     """Fit ``free`` parameters of ``model`` to ``data`` and evaluate the fit.
@@ -241,18 +272,30 @@ def calibrate_model(
     ``free``: None (the model's default set), or names, ``"NAME=LO:HI"`` strings and
     :class:`Parameter` objects. The fit starts from the model's current values (they must lie
     inside the bounds). ``method``: ``"least_squares"`` (std-weighted) or ``"nelder-mead"``
-    (paper 001 eq. 22). ``starts``: how many starts (the first is the model itself);
+    (paper 001 eq. 22). ``starts``: how many starts (the first is the model itself; at most
+    :data:`jetcore.arguments.MAX_STARTS`), ``max_calls`` model calls per start and pass (at most
+    :data:`jetcore.arguments.MAX_FIT_CALLS`), ``seed`` of the extra starts;
     ``start_spread``: ``"default"`` (the model's setting), None (uniform inside the bounds) or a
     fraction of each scale. ``fd_step``, ``tol``: override the model's fit settings.
     ``progress(calls, cost)`` is called after every model call; Ctrl-C (KeyboardInterrupt) ends
     the fit with the best point so far (``report.interrupted``). ``validate``: other
     measurements of the same model to score the fitted model on (e.g. fit at 9 bar, validate at
-    8 and 10 bar). ``problem_options`` go to the model's prediction problem (``integrator``,
-    ``rtol``, ``friction``, ``custom``).
+    8 and 10 bar). ``staged``: where the model has a smooth part of the data (the gas chart past
+    its bounce zone), also fit there first and then on all the data, and keep the better fit
+    (:mod:`jetcore.fit.staged`). ``problem_options`` go to the model's prediction problem
+    (``integrator``, ``rtol``, ``friction``, ``custom``).
     """
     kind = check_data(model, data)
     if validate is not None:
         check_data(model, validate, "validation data")
+    method = arg.choice("method", method, ("least_squares", "nelder-mead"))
+    starts = arg.integer("starts", starts, 1, arg.MAX_STARTS)
+    max_calls = arg.integer("max_calls", max_calls, 1, arg.MAX_FIT_CALLS)
+    seed = arg.integer("seed", seed, 0, 2 ** 63 - 1)
+    if start_spread not in ("default", None):
+        start_spread = arg.real("start_spread", start_spread, 0.0, lo_open=True)
+    tol = None if tol is None else arg.real("tol", tol, 0.0, 1.0, lo_open=True)
+    staged = arg.flag("staged", staged)
     custom = list(problem_options.get("custom", ()))
     free = free_parameters(model, free, custom)
     model = kind.prepare_for_fit(model, free)
@@ -270,12 +313,16 @@ def calibrate_model(
         problem.model_with(names, x0)
     except (ValueError, TypeError) as err:
         raise ValueError(f"cannot free {', '.join(names)} together: {err}") from None
+    # The start as a comparison: an experiment the model cannot run is named now, as compare names it.
+    before = comparison(model, data, problem, problem.predict_at(names, x0), 0, zone_boundary_ms, time_windows_ms)
     result = fit(problem, free, method=method, starts=starts, seed=seed, max_calls=max_calls,
                  progress=progress, **settings)
+    smooth = smooth_part(problem) if staged and method == "least_squares" and not result.interrupted else None
+    if smooth is not None:
+        result = _with_staged(problem, smooth, free, result, max_calls, progress, settings)
     fitted = problem.model_with(names, result.values)
     custom_values = {n: v for n, v in result.params.items() if n in problem.custom_values}
     n_free = len(free)
-    before = comparison(model, data, problem, result.initial_predicted, 0, zone_boundary_ms, time_windows_ms)
     after = comparison(fitted, data, problem, result.predicted, n_free, zone_boundary_ms, time_windows_ms)
     validation = validation_before = None
     if validate is not None:

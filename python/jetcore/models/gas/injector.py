@@ -31,8 +31,6 @@ INTEGRATORS = tuple(arg.INTEGRATORS["names"])
 PAPER_EULER_DT_MS = 1.0 / 3200.0
 #: How the phase after the pulse end is computed (see :meth:`GasInjector.chart`).
 CLOSINGS = ("auto", "analytic", "numerical")
-#: Longest pulse or sample time [ms] a run accepts (the core's limit).
-MAX_TIME_MS = 1e4
 
 #: effect name -> its parameter name (one parameter per gas effect)
 EFFECT_PARAMETERS: Dict[str, str] = {e["name"]: e["parameter"] for e in _core.gas_effects_catalogue()}
@@ -217,7 +215,7 @@ class GasInjector:
         """A copy with some parameters changed. Names may be parameters of either form or
         effect parameters (or effect names). In the dimensionless form, changing any of
         ``g2_minus``, ``theta_minus``, ``l2_minus`` lets the "+" set follow through eqs. 18-21
-        (unless "+" values are given too), and the scales and conditions (``supply_voltage_v``,
+        (a "+" value given in the same call replaces the followed one), and the scales and conditions (``supply_voltage_v``,
         ``stiffness_n_per_m``, ``x_max_m``, ``resistance_ohm``, ``ambient_pressure_pa``, ...) go
         through the physics: the physical quantity changes, the groups are recomputed. Other
         names of the other form switch the object to that form."""
@@ -254,11 +252,9 @@ class GasInjector:
         params = dict(self._params)
         if self._form == "dimensionless":
             fitted = {k: own.pop(k) for k in _FITTED_MINUS if k in own}
-            if fitted and not any(k in own for k in _PLUS_KEYS):
+            if fitted:  # the "+" set follows (eqs. 18-21); "+" values given too override it below
                 params = dict(_core.gas_with_fitted_minus(
                     params, *(fitted.get(k, params[k]) for k in _FITTED_MINUS)))
-            else:
-                params.update(fitted)
         params.update(own)
         return GasInjector(params, form=self._form, effects=effects)
 
@@ -335,10 +331,10 @@ class GasInjector:
         integrated ("numerical"), or "auto" (closed form for dopri5 / rk4, numerical for euler);
         see :meth:`chart`."""
         kw = self._run_kw(integrator, rtol, atol, dt_ms, closing_horizon_ms, closing)
-        samples = None if sample_times_ms is None else arg.times_ms("sample_times_ms", sample_times_ms, 0.0, MAX_TIME_MS)
+        samples = None if sample_times_ms is None else arg.times_ms("sample_times_ms", sample_times_ms, 0.0, arg.MAX_TIME_MS)
         if event_samples is not None:
             event_samples = arg.integer("event_samples", event_samples, 0, 64)
-        d = _core.gas_simulate(arg.real("injection_time_ms", injection_time_ms, 0.0, MAX_TIME_MS, unit="ms"),
+        d = _core.gas_simulate(arg.real("injection_time_ms", injection_time_ms, 0.0, arg.MAX_TIME_MS, unit="ms"),
                                _pressure(pressure_bar), sample_times_ms=samples, event_samples=event_samples, **kw)
         return GasInjection._from_core(d)
 
@@ -351,7 +347,7 @@ class GasInjector:
         :meth:`chart`."""
         kw = self._run_kw(integrator, rtol, atol, dt_ms, closing_horizon_ms, closing)
         return float(_core.gas_injected_mass_mg(
-            arg.real("injection_time_ms", injection_time_ms, 0.0, MAX_TIME_MS, unit="ms"), _pressure(pressure_bar),
+            arg.real("injection_time_ms", injection_time_ms, 0.0, arg.MAX_TIME_MS, unit="ms"), _pressure(pressure_bar),
             model=arg.choice("model", model, ("dimensionless", "si")), **kw))
 
     def chart(self, injection_time_ms: Union[float, Sequence[float], np.ndarray], pressure_bar: float = 9.0, *,
@@ -373,7 +369,7 @@ class GasInjector:
         procedure, whose first-order errors in opening and closing cancel in the long-pulse
         zone)."""
         kw = self._run_kw(integrator, rtol, atol, dt_ms, closing_horizon_ms, closing)
-        ts = arg.times_ms("injection_time_ms", injection_time_ms, 0.0, MAX_TIME_MS)
+        ts = arg.times_ms("injection_time_ms", injection_time_ms, 0.0, arg.MAX_TIME_MS)
         return _core.gas_chart(ts, _pressure(pressure_bar), parallel=arg.flag("parallel", parallel),
                                model=arg.choice("model", model, ("dimensionless", "si")), **kw)
 
@@ -385,7 +381,7 @@ class GasInjector:
         """2-D sweep: (parameter sets x pressures) x pulse lengths, parallel across items. Each
         item fails alone (its row is NaN, its error in ``errors``). ``param_sets`` default:
         this injector only. Rows are ordered set-major: (set 0, p0), (set 0, p1), ..."""
-        ts = arg.times_ms("injection_time_ms", injection_time_ms, 0.0, MAX_TIME_MS)
+        ts = arg.times_ms("injection_time_ms", injection_time_ms, 0.0, arg.MAX_TIME_MS)
         ps = arg.array_1d("pressures_bar", pressures_bar, allow_scalar=True)  # a bad one fails its item alone
         sets = [self] if param_sets is None else list(param_sets)
         if not sets or not all(isinstance(s, GasInjector) for s in sets):

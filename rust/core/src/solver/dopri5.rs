@@ -3,6 +3,7 @@
 //! control (SAFE = 0.9, FAC1 = 0.2, FAC2 = 10, BETA = 0.04), initial-step selection (HINIT) and
 //! Shampine's fourth-order dense output (CONTD5), with FSAL reuse between accepted steps.
 
+use super::adaptive::{accepted_proposal, initial_step, rejected_proposal, step_error, trial_step, StepLimits};
 use super::{Stats, Stepper};
 use crate::error::SolveError;
 use crate::hybrid::system::{State, System};
@@ -91,35 +92,9 @@ impl<const N: usize> Dopri5<N> {
         }
     }
 
-    /// Hairer's HINIT: a first step from the size of f and an estimate of the second derivative.
-    fn initial_step<S: System<N>>(&mut self, sys: &S, t: f64, y: &State<N>, span: f64) -> f64 {
-        let sk = y.map(|v| self.atol + self.rtol * v.abs());
-        let dnf = rms_scaled(&self.f0, &sk);
-        let dny = rms_scaled(y, &sk);
-        let mut h = if dnf <= 1e-5 || dny <= 1e-5 { 1e-6 } else { 0.01 * dny / dnf };
-        h = h.min(self.h_max).min(span);
-        let y1 = y + self.f0 * h;
-        let f1 = sys.rhs(t + h, &y1);
-        self.stats.n_rhs += 1;
-        let der2 = rms_scaled(&(f1 - self.f0), &sk) / h;
-        let der12 = der2.abs().max(dnf);
-        let h1 = if der12 <= 1e-15 { (h * 1e-3).max(1e-6) } else { (0.01 / der12).powf(0.2) };
-        // HINIT guesses from |y| / |f|, which is meaningless for a state at zero (a body just
-        // stopped on a stop): never start below 1e4 ulps of t, the controller shrinks if needed.
-        let floor = 1e4 * f64::EPSILON * t.abs();
-        (100.0 * h).min(h1).max(floor).min(self.h_max).min(span)
+    fn limits(&self) -> StepLimits {
+        StepLimits { rtol: self.rtol, atol: self.atol, h_max: self.h_max, expo: 0.2 }
     }
-}
-
-/// sqrt(mean((v_i / sk_i)^2)), the error norm of dopri5.f.
-#[inline]
-fn rms_scaled<const N: usize>(v: &State<N>, sk: &State<N>) -> f64 {
-    let mut s = 0.0;
-    for i in 0..N {
-        let r = v[i] / sk[i];
-        s += r * r;
-    }
-    (s / N as f64).sqrt()
 }
 
 impl<const N: usize> Stepper<N> for Dopri5<N> {
@@ -130,17 +105,12 @@ impl<const N: usize> Stepper<N> for Dopri5<N> {
         self.stats.n_rhs += 1;
         self.facold = 1e-4;
         self.last_rejected = false;
-        self.h = self.initial_step(sys, t, y, span.max(f64::MIN_POSITIVE));
+        self.h = initial_step(sys, t, y, &self.f0, span.max(f64::MIN_POSITIVE), &self.limits(), &mut self.stats);
     }
 
     fn step<S: System<N>>(&mut self, sys: &S, t: f64, y: &State<N>, t_limit: f64) -> Result<(f64, State<N>), SolveError> {
         loop {
-            let remaining = t_limit - t;
-            let clamped = self.h >= remaining;
-            let h = if clamped { remaining } else { self.h };
-            if !(h > 16.0 * f64::EPSILON * t.abs().max(1e-300)) {
-                return Err(SolveError::StepTooSmall { t, h });
-            }
+            let (h, clamped) = trial_step(self.h, t, t_limit)?;
             let k1 = self.f0;
             let k2 = sys.rhs(t + C2 * h, &(y + k1 * (A21 * h)));
             let k3 = sys.rhs(t + C3 * h, &(y + (k1 * A31 + k2 * A32) * h));
@@ -156,28 +126,15 @@ impl<const N: usize> Stepper<N> for Dopri5<N> {
             self.stats.n_steps += 1;
 
             let err_vec = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
-            let sk = y.zip_map(&y1, |a, b| self.atol + self.rtol * a.abs().max(b.abs()));
-            let mut err = rms_scaled(&err_vec, &sk);
-            if !err.is_finite() || !y1.iter().all(|v| v.is_finite()) {
-                err = f64::INFINITY;
-            }
+            let err = step_error(&err_vec, y, &y1, self.rtol, self.atol);
 
             // PI step-size control (dopri5.f, labels 76-77).
             let fac11 = err.powf(EXPO1);
             if err <= 1.0 {
                 let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC2, 1.0 / FAC1);
-                let mut h_new = h / fac;
-                if self.last_rejected {
-                    h_new = h_new.min(h);
-                }
-                // A step shortened to land on a time event says little about the next one: keep
-                // the earlier proposal if it is longer (a too-long try is simply rejected).
-                if clamped {
-                    h_new = h_new.max(self.h);
-                }
+                self.h = accepted_proposal(h / fac, h, self.h, self.last_rejected, clamped, self.h_max);
                 self.facold = err.max(1e-4);
                 self.last_rejected = false;
-                self.h = h_new.min(self.h_max);
                 self.stats.n_accepted += 1;
 
                 // Dense output coefficients (CONTD5).
@@ -198,10 +155,7 @@ impl<const N: usize> Stepper<N> for Dopri5<N> {
             self.stats.n_rejected += 1;
             self.last_rejected = true;
             let shrink = if err.is_finite() { (fac11 / SAFE).min(1.0 / FAC1) } else { 1.0 / FAC1 };
-            self.h = h / shrink;
-            if !err.is_finite() && self.h < 1e-300 {
-                return Err(SolveError::NonFinite { t });
-            }
+            self.h = rejected_proposal(h, shrink, err, t)?;
         }
     }
 

@@ -46,7 +46,7 @@
 //! the seat), rest when the rebound is slower than `REST_SPEED` (or its flight shorter than 100
 //! event resolutions; the closed form is exact, so the fixed-step rule of explicit Euler does not
 //! apply here), Karnopp stick at X' = 0 while |F| <= g4, resting on the lift stop while
-//! F >= -g4 (docs/models/gas.md, "Friction"), the closed-seat release (eq. 17: on the seat
+//! F >= -g4 (docs/models/gas.md, "Equations"), the closed-seat release (eq. 17: on the seat
 //! min(F_em - F_em(I0), F_net - g4) > 0, which a decaying current or a lagged force may still
 //! reach after the pulse), the branch switch, and the run ends when the needle rests on the seat
 //! with nothing left to lift it (`can_stop`, and the lagged force's peak). Event functions are
