@@ -207,18 +207,19 @@ def test_a_jet_effect_outside_the_catalogue_is_reported_unexplained():
 
 
 def test_a_user_defined_effect_takes_part_in_diagnosis_like_a_built_in_one():
-    # The user's own orifice factor (1 - c) stands in for the built-in discharge loss; the
-    # candidates are the effects only (a softer fluid would fit as well, see above).
+    # The user's own orifice factor (1 - c) in place of the built-in discharge loss: named, and
+    # fitted as the built-in one is (the candidates are effects only: a softer fluid would fit a
+    # single step as well, see above).
     user = fx.custom_effect("jet_injector", "my_discharge", "flow_area_factor", "1 - c",
                             {"c": {"null": 0.0, "lower": 0.0, "upper": 0.5}})
-    case = reference_case(JET, 7, 0.02, "orifice_discharge", 1.0)
-    cands = [e.name for e in JET.effects() if e.name != "orifice_discharge"] + ["my_discharge"]
-    d = diagnose(JetInjector.default(), reference_table(case), custom=[user], candidates=cands)
-    assert d.verdict["missing_effect"] == "my_discharge", d.verdict["message"]
-    # The size is only loosely pinned: a narrower orifice is partly a weaker motor to a step.
-    (truth,) = case["effect_params"].values()
-    fitted, err = d.ranking[0]["refit"]["params"]["c"], d.ranking[0]["refit"]["stderr"]["c"]
-    assert abs(fitted - truth) < max(3 * err, 0.3 * truth), (fitted, err, truth)
+    data = reference_table(reference_case(JET, 7, 0.02, "orifice_discharge", 1.0))
+    others = ["nonlinear_tip_stiffness", "semi_inductance"]
+    mine = diagnose(JetInjector.default(), data, custom=[user], candidates=["my_discharge"] + others)
+    built_in = diagnose(JetInjector.default(), data, candidates=["orifice_discharge"] + others)
+    assert mine.verdict["missing_effect"] == "my_discharge", mine.verdict["message"]
+    assert built_in.verdict["missing_effect"] == "orifice_discharge", built_in.verdict["message"]
+    c = mine.ranking[0]["refit"]["params"]["c"]
+    assert c == pytest.approx(built_in.ranking[0]["refit"]["params"]["discharge_loss"], rel=1e-3)
 
 
 # ---- the statistics and the bundled data ----

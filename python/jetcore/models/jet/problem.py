@@ -58,9 +58,13 @@ class JetProblem(ModelProblem):
         self.experiment = experiment[self.rows]
 
     def _run(self, models, customs):
+        # atol = rtol in the solver's units (mm, m/s, A, MPa, uL, N), as the gas problem's: the
+        # core's default 1e-3 rtol holds a creeping piston's velocity to 1e-11 m/s. Measured on a
+        # 304 V / 25 ms shot to 30 ms at rtol 1e-8: 2103 -> 1319 steps at the defaults, 8954 ->
+        # 7044 in a stick-slip regime, positions within 4e-7 mm of rtol 1e-11 (noise: ~0.02 mm).
         return _core.jet_predict([m.all_params() for m in models], self.experiments, friction=self.friction,
-                                 integrator=self.integrator, rtol=self.rtol, custom=self._custom_arg(customs),
-                                 parallel=self.parallel)
+                                 integrator=self.integrator, rtol=self.rtol, atol=self.rtol,
+                                 custom=self._custom_arg(customs), parallel=self.parallel)
 
     def layout(self) -> Layout:
         """One trace per experiment and quantity, over time since the drive started."""
