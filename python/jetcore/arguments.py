@@ -39,10 +39,16 @@ MAX_IMPACTS = 10_000
 #: Most starts of one fit, and most model calls per start and pass (a default fit makes ~30).
 MAX_STARTS = 100
 MAX_FIT_CALLS = 100_000
+#: Most samples of one tolerance study (Monte Carlo rows or Sobol base samples), most workers of a
+#: local cluster, and most values of a Sobol study's output matrix (N (D + 2) rows x outputs,
+#: 8 bytes each: 800 MB), which its analysis needs whole (docs/tolerance.md).
+MAX_SAMPLES = 100_000_000
+MAX_WORKERS = 256
+MAX_SOBOL_VALUES = 100_000_000
 
 __all__ = ["short", "Range", "real", "integer", "choice", "flag", "array_1d", "times_ms", "in_range", "names",
            "integrator_options", "INTEGRATORS", "LIMITS", "MAX_TIME_MS", "MAX_POINTS", "MAX_IMPACTS", "MAX_STARTS",
-           "MAX_FIT_CALLS"]
+           "MAX_FIT_CALLS", "MAX_SAMPLES", "MAX_WORKERS", "MAX_SOBOL_VALUES"]
 
 
 def short(value: Any, width: int = 40) -> str:

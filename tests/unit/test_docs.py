@@ -54,5 +54,5 @@ def test_the_limits_in_numerics_are_the_codes():
     text = (DOCS / "numerics.md").read_text(encoding="utf-8")
     for limit in (arg.LIMITS["max_steps"], arg.LIMITS["prediction_max_steps"], f"{arg.MAX_TIME_MS:g} ms",
                   arg.MAX_POINTS, f"{arg.LIMITS['max_abs_voltage_V']:g} V", f"{arg.MAX_STARTS}; {arg.MAX_FIT_CALLS}",
-                  arg.MAX_IMPACTS):
+                  arg.MAX_IMPACTS, f"{arg.MAX_SAMPLES}; {arg.MAX_WORKERS}", arg.MAX_SOBOL_VALUES):
         assert f"| {limit} |" in text, limit

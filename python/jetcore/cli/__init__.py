@@ -1,6 +1,6 @@
 """The ``jetcore`` command line: one module per command group (:mod:`.models`: ball, chart, jet;
 :mod:`.data`: compare, fit; :mod:`.diagnose`: diagnose, improve; :mod:`.listings`: params,
-effects, datasets; :mod:`.demo`), the shared helpers in :mod:`.common`.
+effects, datasets; :mod:`.tolerance`; :mod:`.demo`), the shared helpers in :mod:`.common`.
 
 Exit codes (:data:`EPILOG`, README.md): 0 success; 2 a bad argument or input file (a row outside
 the model's documented ranges included: the message names the file, line and experiment; inputs
@@ -16,14 +16,14 @@ import sys
 import warnings
 from typing import Optional, Sequence
 
-from jetcore.cli import data, demo, diagnose, listings, models
+from jetcore.cli import data, demo, diagnose, listings, models, tolerance
 from jetcore.cli.common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, Parser
 
 __all__ = ["main", "build_parser", "COMMANDS", "EPILOG"]
 
 #: Every command's registration, in the order of ``jetcore --help``.
 COMMANDS = (demo.add_demo, models.add_ball, models.add_chart, models.add_jet, data.add_compare, data.add_fit,
-            diagnose.add_diagnose, diagnose.add_improve, listings.add_params, listings.add_effects,
+            diagnose.add_diagnose, diagnose.add_improve, tolerance.add_tolerance, listings.add_params, listings.add_effects,
             listings.add_datasets)
 
 EPILOG = ("exit codes: 0 success; 2 a bad argument or input file (one line naming the file, line and experiment); "

@@ -80,6 +80,8 @@ class ParameterSpec:
     free_by_default: bool = False
     suspect: bool = False
     effect: Optional[str] = None
+    #: The core's allowed range as numbers (``allowed`` is its text).
+    bounds: Range = Range()
 
     def free(self) -> Parameter:
         """This parameter as a fit parameter over its plausible range."""
@@ -217,6 +219,25 @@ class ModelKind(ABC):
         free = [s for s in self.parameters() if s.free_by_default]
         rank = {n: k for k, n in enumerate(self.free_order)}
         return [s.free() for s in sorted(free, key=lambda s: rank.get(s.name, len(rank)))]
+
+    def tolerance_outputs(self, model: InjectorModel, names: Sequence[str], **conditions: Any):
+        """What a tolerance study (:mod:`jetcore.tolerance`) computes for ``model`` when the
+        parameters ``names`` vary, at the model's study ``conditions`` (keywords; a name the
+        model does not take is a ValueError naming those it takes): a picklable object with
+        ``axis`` (name, values: what the output columns stand for), ``quantity`` (the output's
+        name with its unit), ``evaluate(rows) -> (outputs, errors)`` (one row of parameter
+        values in, one row of outputs out, NaN and an error message where a run failed) and
+        ``chunk_hint`` (a chunk size that keeps one chunk near a second)."""
+        raise ValueError(f"the {self.name} has no tolerance study")
+
+    def _study_conditions(self, given: Mapping[str, Any], known: Mapping[str, Any]) -> Dict[str, Any]:
+        """``given`` (None values dropped) after checking that the study takes each name."""
+        given = {k: v for k, v in given.items() if v is not None}
+        unknown = sorted(set(given) - set(known))
+        if unknown:
+            raise ValueError(f"{unknown[0]} is not a condition of a {self.name} tolerance study; "
+                             f"its conditions: {', '.join(known)}")
+        return given
 
     def release_suspects(self) -> List[ParameterSpec]:
         """Fixed parameters the diagnosis also suspects (each may be freed on its own)."""

@@ -12,6 +12,7 @@ import numpy as np
 
 from jetcore import _core
 from jetcore import arguments as arg
+from jetcore.arguments import Range
 from jetcore.models.base import ModelKind, ParameterSpec
 from jetcore.models.effects import catalogue_from
 from jetcore.models.gas.injector import GasInjector
@@ -175,7 +176,8 @@ class GasKind(ModelKind):
         for s in _core.gas_param_specs("dimensionless"):
             lo, hi, scale, free, suspect = PLAUSIBLE[s["name"]]
             out.append(ParameterSpec(s["name"], s["symbol"], s["unit"], float(s["default"]), lo, hi, scale,
-                                     s["range"], s["doc"], free_by_default=free, suspect=suspect))
+                                     s["range"], s["doc"], free_by_default=free, suspect=suspect,
+                                     bounds=Range(float(s["lo"]), float(s["hi"]), bool(s["lo_open"]))))
         return out
 
     def physical_parameters(self) -> List[ParameterSpec]:
@@ -183,6 +185,12 @@ class GasKind(ModelKind):
         return [ParameterSpec(s["name"], s["symbol"], s["unit"], float(s["default"]), float(s["lo"]), float(s["hi"]),
                               max(abs(float(s["default"])), 1e-300), s["range"], s["doc"])
                 for s in _core.gas_param_specs("physical")]
+
+    def tolerance_outputs(self, model, names, **conditions):
+        """The injected-mass chart: conditions pressure_bar, from_ms, to_ms, step_ms (:mod:`.tolerance`)."""
+        from jetcore.models.gas.tolerance import CONDITIONS, chart_outputs
+
+        return chart_outputs(model, names, **self._study_conditions(conditions, CONDITIONS))
 
     def effects(self) -> list:
         entries = []

@@ -11,6 +11,7 @@ import numpy as np
 
 from jetcore import _core
 from jetcore import arguments as arg
+from jetcore.arguments import Range
 from jetcore.models.base import ModelKind, ParameterSpec
 from jetcore.models.effects import catalogue_from
 from jetcore.models.jet.injector import JetInjector
@@ -130,8 +131,15 @@ class JetKind(ModelKind):
                 continue
             lo, hi, scale, free, suspect = PLAUSIBLE[s["name"]]
             out.append(ParameterSpec(s["name"], s["symbol"], s["unit"], float(s["default"]), lo, hi, scale,
-                                     s["range"], s["doc"], free_by_default=free, suspect=suspect))
+                                     s["range"], s["doc"], free_by_default=free, suspect=suspect,
+                                     bounds=Range(float(s["lo"]), float(s["hi"]), bool(s["lo_open"]))))
         return out
+
+    def tolerance_outputs(self, model, names, **conditions):
+        """One step shot: conditions voltage, duration_ms (:mod:`.tolerance`)."""
+        from jetcore.models.jet.tolerance import CONDITIONS, shot_outputs
+
+        return shot_outputs(model, names, **self._study_conditions(conditions, CONDITIONS))
 
     def effects(self) -> list:
         entries = [{"effect": s["effect"], "name": s["name"], "unit": s["unit"], "null": s["default"],
