@@ -182,6 +182,10 @@ impl JetExtraTerms for CustomTerms {
             flow_area_factor: self.slot(&vars, 3, true),
         }
     }
+
+    fn acts_on_piston(&self) -> bool {
+        self.terms.iter().any(|(slot, _)| *slot == 0)
+    }
 }
 
 #[cfg(test)]
@@ -202,6 +206,10 @@ mod tests {
         assert_eq!(t.piston_force_n, -5.0);
         assert_eq!(t.coil_force_n, 0.0);
         assert!((t.flow_area_factor - 0.4).abs() < 1e-15);
+        // A piston term turns the jet's creep reduction off; other slots do not.
+        assert!(ct.acts_on_piston());
+        let flow = vec![("flow_area_factor".to_string(), "0.5".to_string())];
+        assert!(!CustomTerms::compile(&JET_SLOTS, &JET_VARIABLES, &flow, &[], &[]).unwrap().acts_on_piston());
     }
 
     #[test]

@@ -201,6 +201,7 @@ fn jet_simulate<'py>(
                 ("delta_spring_J", e.delta_spring),
                 ("delta_fluid_J", e.delta_fluid),
                 ("reset_jumps_J", e.reset_jumps),
+                ("creep_inertia_J", e.creep_inertia),
                 ("residual_J", e.residual),
             ] {
                 ed.set_item(k, v)?;

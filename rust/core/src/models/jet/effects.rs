@@ -109,6 +109,12 @@ pub fn tip_force(p: &JetParams, d: f64) -> f64 {
     p.tip_stiffness_N_m * d + p.tip_cubic_stiffness * d * d * d
 }
 
+/// Tangent stiffness of the tip spring dF_tip/dd = K_p + 3 K_3 d^2 (N/m) at compression d (m).
+#[inline]
+pub fn tip_stiffness(p: &JetParams, d: f64) -> f64 {
+    p.tip_stiffness_N_m + 3.0 * p.tip_cubic_stiffness * d * d
+}
+
 /// Elastic energy of the tip spring (J): K_p d^2 / 2 + K_3 d^4 / 4.
 pub fn tip_energy(p: &JetParams, d: f64) -> f64 {
     0.5 * p.tip_stiffness_N_m * d * d + 0.25 * p.tip_cubic_stiffness * d * d * d * d
@@ -189,6 +195,13 @@ impl Default for ExtraTerms {
 /// The energy audit counts the extra forces' and voltage's work as input.
 pub trait JetExtraTerms {
     fn terms(&self, t: f64, x: &JetVars, drive_voltage: f64) -> ExtraTerms;
+
+    /// Can `piston_force_n` be non-zero? The creep reduction ([`super::creep`]) needs the time
+    /// derivative of the forces on the tip, which a user term does not give: with a piston
+    /// force the band is integrated in full.
+    fn acts_on_piston(&self) -> bool {
+        true
+    }
 }
 
 #[cfg(test)]
@@ -222,6 +235,9 @@ mod tests {
         assert_eq!(semi_inductance(&p, &x), (0.0, [0.0, 0.0]));
         assert_eq!(force_constant(&p, 0.004), p.force_constant_N_A);
         assert_eq!(tip_force(&p, 1e-3), 100.0);
+        let q = JetParams { tip_cubic_stiffness: 2e9, ..p };
+        let fd = (tip_force(&q, 1.5e-3 + 1e-9) - tip_force(&q, 1.5e-3 - 1e-9)) / 2e-9;
+        assert!((tip_stiffness(&q, 1.5e-3) - fd).abs() < 1e-6 * fd);
         assert_eq!(flow_area(&p, 2e7), p.orifice_area_m2());
         let q = JetParams { bl_curvature: 0.01, ..p };
         assert!((force_constant(&q, 0.0) - (8.98 + 1.0)).abs() < 1e-12);

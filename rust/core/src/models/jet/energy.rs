@@ -15,8 +15,13 @@
 //!   + int D_C y1'^2 + int D_P y2'^2 + int F_fr y2'                  damping, friction
 //!   + int B_af Q ln(1 + P / B_af)                                  energy carried by the jet
 //!   + Delta[ L I^2/2 + sum L_k i_k^2/2 + m_c y1'^2/2 + m_p y2'^2/2 + E_tip(d) + E_fluid ]
-//!   - (jumps of the stored energy at resets)
+//!   - (jumps of the stored energy at resets) - (creep inertia)
 //! ```
+//!
+//! Creep inertia: while the tip creeps on its slow manifold (creep.rs) its force balance drops
+//! m_p v', so the forces do no work on the kinetic energy m_p v^2 / 2 that it still carries;
+//! its change over creep intervals (at most ~m_p v_e^2 / 2 each, the reduction's O(m_p / c)
+//! error) is reported on its own and closes the balance.
 //!
 //! Fluid: eq. 7 is exact mass conservation for a liquid of density rho0 (1 + P / B_af)
 //! (tangent modulus B_af + P) with Q the outflow counted at the reference density. Its
@@ -27,10 +32,10 @@
 //! reported; the balance closes with the enthalpy.
 
 use super::effects;
-use super::model::{JetInjector, JetTerms};
+use super::model::{JetInjector, JetTerms, CREEP_ENTER, CREEP_EXIT};
 use super::params::JetParams;
 use super::quadrature::GL5;
-use super::state::JetState;
+use super::state::{JetState, TIP_VEL};
 use crate::hybrid::system::{Observer, State};
 
 /// Integrated energies of a shot (J).
@@ -57,8 +62,11 @@ pub struct EnergyBudget {
     pub delta_kinetic: f64,
     pub delta_spring: f64,
     pub delta_fluid: f64,
-    /// Sum of stored-energy jumps at resets (pressure set to 0, tip velocity set to 0).
+    /// Sum of stored-energy jumps at resets (pressure set to 0, tip velocity set to 0 or onto
+    /// the slow manifold).
     pub reset_jumps: f64,
+    /// Change of the tip's kinetic energy while it creeps (see above).
+    pub creep_inertia: f64,
     /// input - losses - outflow - stored change + reset jumps: zero for an exact solution.
     pub residual: f64,
 }
@@ -107,12 +115,23 @@ pub struct EnergyAudit {
     start: Option<[f64; 5]>,
     end: [f64; 5],
     reset_jumps: f64,
+    creeping: bool,
+    creep_inertia: f64,
 }
 
 impl EnergyAudit {
-    /// An audit of runs of `model` (a clone: only its parameters, drive and friction law are used).
+    /// An audit of a run of `model` (a clone: its parameters, drive and friction law are used,
+    /// and its creep mode at the start, followed through the run's creep events).
     pub fn new(model: &JetInjector) -> Self {
-        EnergyAudit { model: model.clone(), integrals: [0.0; 10], start: None, end: [0.0; 5], reset_jumps: 0.0 }
+        EnergyAudit {
+            model: model.clone(),
+            integrals: [0.0; 10],
+            start: None,
+            end: [0.0; 5],
+            reset_jumps: 0.0,
+            creeping: model.is_creeping(),
+            creep_inertia: 0.0,
+        }
     }
 
     fn stored(&self, t: f64, y: &JetState) -> [f64; 5] {
@@ -141,6 +160,7 @@ impl EnergyAudit {
             delta_spring: d[3],
             delta_fluid: d[4],
             reset_jumps: self.reset_jumps,
+            creep_inertia: self.creep_inertia,
             residual: 0.0,
         };
         b.residual = b.electrical_input + b.extra_input
@@ -151,7 +171,8 @@ impl EnergyAudit {
                 + b.piston_damping_loss)
             - (b.friction_loss + b.jet_outflow)
             - d.iter().sum::<f64>()
-            + b.reset_jumps;
+            + b.reset_jumps
+            + b.creep_inertia;
         b
     }
 }
@@ -181,9 +202,19 @@ impl Observer<{ super::state::JET_N }> for EnergyAudit {
             *g += a * h;
         }
         self.end = self.stored(t1, &dense(t1));
+        if self.creeping {
+            // A step never spans a mode switch (steps end at events): m_p v v' integrated exactly.
+            let (v0, v1) = (dense(t0)[TIP_VEL], dense(t1)[TIP_VEL]);
+            self.creep_inertia += 0.5 * self.model.params().piston_mass_kg * (v1 * v1 - v0 * v0);
+        }
     }
 
-    fn event(&mut self, t: f64, _label: &'static str, before: &JetState, after: &JetState) {
+    fn event(&mut self, t: f64, label: &'static str, before: &JetState, after: &JetState) {
+        if label == CREEP_ENTER {
+            self.creeping = true;
+        } else if label == CREEP_EXIT {
+            self.creeping = false;
+        }
         let b = self.stored(t, before);
         let a = self.stored(t, after);
         self.reset_jumps += a.iter().sum::<f64>() - b.iter().sum::<f64>();

@@ -7,7 +7,10 @@
 //! ```
 //!
 //! - [`FrictionModel::Regularized`]: eq. 5, the straight line through zero for |v| <= v_e that
-//!   meets eq. 3 at +-v_e (continuous; spec: v_e = 0.01 m/s).
+//!   meets eq. 3 at +-v_e (continuous; spec: v_e = 0.01 m/s), with the piston taken on its slow
+//!   manifold where the band is stiff ([`super::creep`], docs/numerics.md "Stiffness");
+//! - [`FrictionModel::RegularizedFull`]: the same law with the band integrated in full (the
+//!   reference for the creep reduction);
 //! - [`FrictionModel::StickSlip`]: exact Coulomb stick-slip through [`crate::hybrid::contact::Contact`]:
 //!   static bound F_C C_BF at v = 0 (the breakaway force), kinetic force the magnitude of eq. 3.
 
@@ -17,21 +20,26 @@ use crate::error::SolveError;
 /// Which friction law the piston tip sees.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum FrictionModel {
-    /// The paper's regularisation, eq. 5 (smooth right-hand side, no events).
+    /// The paper's regularisation, eq. 5, with the creep reduction inside a stiff band
+    /// ([`super::creep`]: the quasi-steady piston velocity, events at the mode switches).
     #[default]
     Regularized,
+    /// Eq. 5 with the band integrated in full (smooth right-hand side, no friction events).
+    RegularizedFull,
     /// Exact stick-slip: the tip sticks at v = 0 until |applied force| > F_C C_BF.
     StickSlip,
 }
 
 impl FrictionModel {
-    /// From the public names "regularized" / "stick-slip" (also "regularised", "stick_slip").
+    /// From the public names "regularized" / "regularized-full" / "stick-slip" (also
+    /// "regularised", "regularised-full", "stick_slip").
     pub fn from_name(name: &str) -> Result<Self, SolveError> {
         match name.to_ascii_lowercase().replace('_', "-").as_str() {
             "regularized" | "regularised" => Ok(FrictionModel::Regularized),
+            "regularized-full" | "regularised-full" => Ok(FrictionModel::RegularizedFull),
             "stick-slip" | "stickslip" => Ok(FrictionModel::StickSlip),
             other => Err(SolveError::InvalidInput(format!(
-                "friction = {other:?} is not a friction model; allowed: 'regularized', 'stick-slip'"
+                "friction = {other:?} is not a friction model; allowed: 'regularized', 'regularized-full', 'stick-slip'"
             ))),
         }
     }
@@ -39,8 +47,14 @@ impl FrictionModel {
     pub fn name(&self) -> &'static str {
         match self {
             FrictionModel::Regularized => "regularized",
+            FrictionModel::RegularizedFull => "regularized-full",
             FrictionModel::StickSlip => "stick-slip",
         }
+    }
+
+    /// Eq. 5's regularised law (with or without the creep reduction)?
+    pub fn is_regularized(&self) -> bool {
+        matches!(self, FrictionModel::Regularized | FrictionModel::RegularizedFull)
     }
 }
 
@@ -75,6 +89,21 @@ pub fn regularized_friction(p: &JetParams, f_c: f64, v: f64) -> f64 {
     }
 }
 
+/// d(eq. 5's band slope)/dP (N s/m per Pa): the slope F_fr(v_e) / v_e grows with F_C (eq. 4),
+/// C_CFF (1 + (C_BF - 1) exp(-C_TA v_e)) / v_e for P > 0.
+#[inline]
+pub fn band_slope_per_pa(p: &JetParams) -> f64 {
+    let ve = p.regularization_speed_m_s;
+    p.coulomb_pressure_coeff_m2 * (1.0 + (p.breakaway_ratio - 1.0) * (-p.stribeck_coeff_s_m * ve).exp()) / ve
+}
+
+/// Eq. 5's slope inside the band, F_fr(v_e) / v_e (N s/m), at Coulomb force `f_c`.
+#[inline]
+pub fn band_slope(p: &JetParams, f_c: f64) -> f64 {
+    let ve = p.regularization_speed_m_s;
+    stribeck_magnitude(p, f_c, ve) / ve
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -97,12 +126,19 @@ mod tests {
         assert!((stribeck_magnitude(&p, 4.0, 0.0) - 4.4).abs() < 1e-12);
         let fast = stribeck_magnitude(&p, 4.0, 10.0);
         assert!((fast - (4.0 + 93.6)).abs() < 1e-6);
+        // The band's slope and its pressure derivative (a difference quotient of eq. 4 in P).
+        let slope = |pr: f64| band_slope(&p, coulomb_force(&p, pr));
+        assert!((slope(0.0) * ve - regularized_friction(&p, 4.0, ve)).abs() < 1e-12);
+        let fd = (slope(2e6) - slope(1e6)) / 1e6;
+        assert!((fd - band_slope_per_pa(&p)).abs() < 1e-9 * fd, "{fd} vs {}", band_slope_per_pa(&p));
     }
 
     #[test]
     fn names() {
         assert_eq!(FrictionModel::from_name("stick_slip").unwrap(), FrictionModel::StickSlip);
         assert_eq!(FrictionModel::from_name("Regularized").unwrap(), FrictionModel::Regularized);
+        assert_eq!(FrictionModel::from_name("regularised_full").unwrap(), FrictionModel::RegularizedFull);
+        assert_eq!(FrictionModel::RegularizedFull.name(), "regularized-full");
         assert!(FrictionModel::from_name("dry").is_err());
     }
 }

@@ -5,6 +5,7 @@
 //! - [`drive`]: the drive voltage (step or sampled waveform), breakpoints as time events;
 //! - [`effects`]: the optional effects of docs/effects.md and the user-term hook;
 //! - [`friction`]: eqs. 3-5, regularised or exact stick-slip;
+//! - [`creep`]: the tip on its slow manifold inside a stiff band of eq. 5;
 //! - [`orifice`]: the jet speed law (eq. 8, laminar below a tiny transition pressure);
 //! - [`state`]: the state vector's layout and units;
 //! - [`model`]: [`JetInjector`], the hybrid system (eqs. 1-2, 7-8, coil circuit);
@@ -14,6 +15,7 @@
 //! - [`mod@sweep`]: parallel sweeps over voltages and parameter sets;
 //! - [`quadrature`]: Gauss-Legendre rules on step interpolants.
 
+pub mod creep;
 pub mod drive;
 pub mod effects;
 pub mod energy;

@@ -14,8 +14,10 @@
 //! effects of [`super::effects`]. eq. 7's denominator is the fluid column L_f - y2 (the paper's
 //! "L_p" there is read as L_f, spec).
 //!
-//! Discrete mode: the drive-voltage piece (switched at time events, see [`super::drive`]) and,
-//! for exact stick-slip, the tip's [`Contact`] mode.
+//! Discrete mode: the drive-voltage piece (switched at time events, see [`super::drive`]); for
+//! exact stick-slip, the tip's [`Contact`] mode; for the regularised friction, creep (the tip on
+//! its slow manifold inside a stiff band of eq. 5, [`super::creep`]; events `creep_enter`,
+//! `creep_exit`).
 //!
 //! **P >= 0 (event + exact hold).** The orifice flows only while P > 0 (no square root of a
 //! negative pressure). When P falls to zero (the piston retracts after the pulse) the event
@@ -30,6 +32,7 @@
 //! (`ampoule_empty`): eq. 7 is singular at y2 = L_f.
 
 use super::drive::Drive;
+use super::creep::QuasiSteady;
 use super::effects::{self, ExtraTerms, JetExtraTerms};
 use super::friction::{self, FrictionModel};
 use super::orifice;
@@ -42,6 +45,10 @@ use std::sync::Arc;
 
 /// The run stops when the fluid column is shorter than this fraction of L_f.
 pub const MIN_COLUMN_FRACTION: f64 = 0.01;
+
+/// Event labels of the creep mode ([`super::creep`]).
+pub const CREEP_ENTER: &str = "creep_enter";
+pub const CREEP_EXIT: &str = "creep_exit";
 
 /// A shared user-defined term (see [`JetExtraTerms`]).
 pub type SharedExtra = Arc<dyn JetExtraTerms + Send + Sync>;
@@ -84,6 +91,8 @@ pub struct JetInjector {
     extra: Option<SharedExtra>,
     piece: usize,
     contact: Contact,
+    /// The tip creeps on its slow manifold ([`super::creep`]).
+    creeping: bool,
 }
 
 impl std::fmt::Debug for JetInjector {
@@ -120,7 +129,7 @@ impl JetInjector {
             rest_steps: 0.0,
         };
         let mut m =
-            JetInjector { params, drive, friction, extra: None, piece: 0, contact: Contact::new(cfg, Motion::Stuck) };
+            JetInjector { params, drive, friction, extra: None, piece: 0, contact: Contact::new(cfg, Motion::Stuck), creeping: false };
         m.start(0.0);
         Ok(m)
     }
@@ -133,6 +142,7 @@ impl JetInjector {
     /// Add user-defined slot terms.
     pub fn with_extra(mut self, extra: SharedExtra) -> Self {
         self.extra = Some(extra);
+        self.start(0.0);
         self
     }
 
@@ -161,12 +171,24 @@ impl JetInjector {
         let terms = self.terms(t0, &y0, self.drive.voltage_on(self.piece, t0));
         let forces = self.contact_forces(&terms, 0.0);
         self.contact.motion = Contact::initial_motion(&self.contact.cfg, 0.0, 0.0, &forces);
+        self.creeping = self.creep_enabled() && QuasiSteady::at(&self.params, &terms.x).entry(&self.params, 0.0) < 0.0;
         y0
     }
 
     /// The tip's contact mode (stick-slip friction).
     pub fn tip_motion(&self) -> Motion {
         self.contact.motion
+    }
+
+    /// Does the creep reduction apply ([`super::creep`])? For the regularised friction without a
+    /// user term on the piston (whose time derivative the reduction would need).
+    pub fn creep_enabled(&self) -> bool {
+        self.friction == FrictionModel::Regularized && self.extra.as_ref().map_or(true, |x| !x.acts_on_piston())
+    }
+
+    /// Is the tip creeping on its slow manifold now?
+    pub fn is_creeping(&self) -> bool {
+        self.creeping
     }
 
     /// All intermediate quantities at (t, y) for drive voltage `volts`.
@@ -233,7 +255,7 @@ impl JetInjector {
         let p = &self.params;
         let v = e.x.tip_vel_m_s;
         match self.friction {
-            FrictionModel::Regularized => friction::regularized_friction(p, e.coulomb, v),
+            FrictionModel::Regularized | FrictionModel::RegularizedFull => friction::regularized_friction(p, e.coulomb, v),
             FrictionModel::StickSlip => {
                 if v != 0.0 {
                     v.signum() * friction::stribeck_magnitude(p, e.coulomb, v)
@@ -252,6 +274,11 @@ impl JetInjector {
     fn stick_slip_acceleration(&self, e: &JetTerms) -> f64 {
         let v = e.x.tip_vel_m_s;
         self.contact.acceleration(&self.contact_forces(e, v), e.x.tip_pos_m, v)
+    }
+
+    /// The quasi-steady tip velocity v_qs = F_rest / c at state `y` (m/s, creep.rs).
+    fn creep_velocity(&self, y: &JetState) -> f64 {
+        QuasiSteady::at(&self.params, &JetVars::from_state(y)).velocity()
     }
 
     /// The fluid column L_f - y2 (m), bounded below so trial stages never divide by ~0.
@@ -278,15 +305,24 @@ impl JetInjector {
 impl System<JET_N> for JetInjector {
     fn rhs(&self, t: f64, y: &JetState) -> JetState {
         let p = &self.params;
-        let e = self.terms(t, y, self.drive.voltage_on(self.piece, t));
+        let mut e = self.terms(t, y, self.drive.voltage_on(self.piece, t));
+        // Creep: the tip moves at v_qs (creep.rs), whatever the velocity state holds.
+        let creep = self.creeping.then(|| QuasiSteady::at(p, &e.x));
+        if let Some(q) = creep {
+            let v = q.velocity();
+            e.tip_applied -= p.piston_damping_N_s_m * (v - e.x.tip_vel_m_s);
+            e.x.tip_vel_m_s = v;
+        }
         let x = &e.x;
         let a1 = (e.motor_force + e.extra.coil_force_n - p.coil_damping_N_s_m * x.coil_vel_m_s - e.tip_force)
             / p.coil_mass_kg;
-        let a2 = match self.friction {
-            FrictionModel::Regularized => {
+        let dp = self.pressure_rate(&e);
+        let a2 = match (creep, self.friction) {
+            (Some(q), _) => q.velocity_rate(p, &e, dp),
+            (None, FrictionModel::StickSlip) => self.stick_slip_acceleration(&e),
+            (None, _) => {
                 (e.tip_applied - friction::regularized_friction(p, e.coulomb, x.tip_vel_m_s)) / p.piston_mass_kg
             }
-            FrictionModel::StickSlip => self.stick_slip_acceleration(&e),
         };
         let df = if effects::eddy_lag_is_a_state(p) {
             (e.bl * x.current_a - x.eddy_force_n) / effects::eddy_tau_s(p)
@@ -299,7 +335,7 @@ impl System<JET_N> for JetInjector {
             a1,
             x.tip_vel_m_s,
             a2,
-            self.pressure_rate(&e),
+            dp,
             e.flow,
             df,
             e.semi_rates[0],
@@ -309,7 +345,8 @@ impl System<JET_N> for JetInjector {
 
     fn n_events(&self) -> usize {
         2 + match self.friction {
-            FrictionModel::Regularized => 0,
+            FrictionModel::Regularized => self.creep_enabled() as usize,
+            FrictionModel::RegularizedFull => 0,
             FrictionModel::StickSlip => self.contact.n_events(),
         }
     }
@@ -321,6 +358,15 @@ impl System<JET_N> for JetInjector {
                 let lf = self.params.fluid_length_m;
                 let column_m = lf - y[TIP_POS] * state::SCALE[TIP_POS];
                 (column_m / lf - MIN_COLUMN_FRACTION, Direction::Falling)
+            }
+            _ if self.friction == FrictionModel::Regularized => {
+                let x = JetVars::from_state(y);
+                let q = QuasiSteady::at(&self.params, &x);
+                if self.creeping {
+                    (q.exit(&self.params), Direction::Rising)
+                } else {
+                    (q.entry(&self.params, x.tip_vel_m_s), Direction::Falling)
+                }
             }
             _ => {
                 let e = self.terms(t, y, self.drive.voltage_on(self.piece, t));
@@ -334,9 +380,20 @@ impl System<JET_N> for JetInjector {
         match k {
             0 => {
                 y[PRESSURE] = 0.0;
+                if self.creeping {
+                    y[TIP_VEL] = self.creep_velocity(y); // v_qs at the reset pressure
+                }
                 EventOutcome::go("pressure_zero")
             }
             1 => EventOutcome::stop("ampoule_empty"),
+            _ if self.friction == FrictionModel::Regularized => {
+                // Entering: skip the fast transient onto the slow manifold (its error is
+                // O(m_p / c), creep.rs). Leaving: v_qs is the state's velocity up to the
+                // integration error; start the full band exactly from it.
+                y[TIP_VEL] = self.creep_velocity(y);
+                self.creeping = !self.creeping;
+                EventOutcome::go(if self.creeping { CREEP_ENTER } else { CREEP_EXIT })
+            }
             _ => {
                 // Forces at the event state with the tip at rest (contact.rs contract).
                 let mut at_rest = *y;
@@ -370,7 +427,7 @@ mod tests {
 
     #[test]
     fn rest_is_an_equilibrium_without_voltage() {
-        for fr in [FrictionModel::Regularized, FrictionModel::StickSlip] {
+        for fr in [FrictionModel::Regularized, FrictionModel::RegularizedFull, FrictionModel::StickSlip] {
             let mut m = JetInjector::new(JetParams::default(), Drive::zero(), fr).unwrap();
             let y0 = m.start(0.0);
             assert_eq!(m.rhs(0.0, &y0), JetState::zeros());
@@ -389,7 +446,9 @@ mod tests {
 
     #[test]
     fn pressure_is_held_at_zero_while_the_tip_retracts() {
-        let m = JetInjector::paper_default().unwrap();
+        // The full band: the tip velocity is the state's (a creeping tip moves at v_qs instead).
+        let m = JetInjector::new(JetParams::default(), Drive::step(304.0, 0.025).unwrap(), FrictionModel::RegularizedFull)
+            .unwrap();
         let mut y = JetState::zeros();
         y[TIP_VEL] = -0.2;
         assert_eq!(m.rhs(0.0, &y)[PRESSURE], 0.0);

@@ -477,7 +477,7 @@ pub fn simulate(model: &JetInjector, opts: &SimOptions) -> Result<JetShot, Solve
             steady_covered: 0.0,
             started: false,
         },
-        audit: opts.energy_audit.then(|| EnergyAudit::new(model)),
+        audit: opts.energy_audit.then(|| EnergyAudit::new(&sys)),
     };
     obs.rec.start(0.0, &y0);
     let sol = solve(&mut sys, 0.0, y0, opts.t_end_s, opts.method, &opts.solver, &mut obs)?;

@@ -165,7 +165,8 @@ mod tests {
             ),
         ] {
             let s = steady_state(&params, volts).unwrap();
-            let m = JetInjector::new(params, Drive::step(volts, 1.0).unwrap(), FrictionModel::Regularized).unwrap();
+            // Sliding, outside eq. 5's band: the full law (a model at rest would start in creep).
+            let m = JetInjector::new(params, Drive::step(volts, 1.0).unwrap(), FrictionModel::RegularizedFull).unwrap();
             let x = JetVars {
                 current_a: s.current_a,
                 coil_pos_m: 0.005 + s.tip_compression_m,

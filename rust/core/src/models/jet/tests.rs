@@ -91,6 +91,8 @@ fn energy_balance_closes_and_converges() {
     };
     for (params, fr) in [
         (JetParams::default(), FrictionModel::Regularized),
+        (JetParams::default(), FrictionModel::RegularizedFull),
+        (stiff_band_params(), FrictionModel::Regularized),
         (JetParams::default(), FrictionModel::StickSlip),
         (effects_on, FrictionModel::Regularized),
         (effects_on, FrictionModel::StickSlip),
@@ -105,6 +107,9 @@ fn energy_balance_closes_and_converges() {
             assert!(loss >= 0.0, "{e:?}");
         }
         assert!(e.jet_outflow > 1.0 && e.jet_kinetic_flux > e.jet_outflow, "{e:?}");
+        // The creep inertia (energy.rs) is there exactly when the tip creeps, and tiny.
+        assert_eq!(e.creep_inertia == 0.0, fr != FrictionModel::Regularized, "{fr:?}: {e:?}");
+        assert!(e.creep_inertia.abs() < 1e-6 * e.electrical_input, "{e:?}");
         if params.tau_eddy_ms > 0.0 {
             assert!(e.eddy_lag_work != 0.0 && e.semi_inductance_loss > 0.0);
         } else {
@@ -356,6 +361,9 @@ impl JetExtraTerms for FlowFactor {
     fn terms(&self, _t: f64, _x: &JetVars, _v: f64) -> ExtraTerms {
         ExtraTerms { flow_area_factor: self.0, ..ExtraTerms::default() }
     }
+    fn acts_on_piston(&self) -> bool {
+        false
+    }
 }
 
 struct ExtraVolts(f64);
@@ -363,6 +371,9 @@ impl JetExtraTerms for ExtraVolts {
     fn terms(&self, _t: f64, _x: &JetVars, v: f64) -> ExtraTerms {
         // Only while the drive is on, so that it is the same as a higher step.
         ExtraTerms { coil_voltage_v: if v != 0.0 { self.0 } else { 0.0 }, ..ExtraTerms::default() }
+    }
+    fn acts_on_piston(&self) -> bool {
+        false
     }
 }
 
@@ -473,4 +484,127 @@ fn sweeps_are_ordered_parallel_equals_serial_and_fail_per_item() {
         .collect();
     let out = sweep(&cases, &opts, true);
     assert!(out[0].is_ok() && matches!(&out[1], Err(crate::SolveError::InvalidInput(m)) if m.contains("coil_mass_kg")));
+}
+
+/// The friction set of docs/numerics.md "Stiffness" that diagnosis fits wander into: a stiff
+/// band (m_p / c = 1e-6 s at P = 0) and a Stribeck stick-slip cycle through the pulse.
+fn stiff_band_params() -> JetParams {
+    JetParams {
+        preload_force_N: 18.0,
+        coulomb_pressure_coeff_m2: 5.6e-6,
+        viscous_friction_N_s_m: 3.2,
+        stribeck_coeff_s_m: 2.0,
+        ..JetParams::default()
+    }
+}
+
+/// The band's time constant m_p / c at P = 0, the largest it takes in a run (creep.rs).
+fn band_time_constant_at_rest(p: &JetParams) -> f64 {
+    p.piston_mass_kg / (p.piston_damping_N_s_m + friction::band_slope(p, friction::coulomb_force(p, 0.0)))
+}
+
+/// creep.rs: the reduction's position error is O(v_e m_p / c). A creeping case (18 N preload,
+/// 100 V for 5 ms: breakaway, sliding, deceleration into the band, creep back under the tip
+/// spring) against the full band, both at rtol 1e-11: within 3 v_e tau_b (the skipped entry
+/// transient, v_e tau_b, plus the O(tau_b) lag of the creeping motion), and shrinking in
+/// proportion when tau_b does (a 4 times lighter piston; measured ratio 0.19).
+#[test]
+fn creep_matches_the_full_band_within_its_time_constant() {
+    let times = grid(0.0, 30.0, 601);
+    let mut diffs = Vec::new();
+    for mass in [2e-3, 5e-4] {
+        let p = JetParams { piston_mass_kg: mass, ..stiff_band_params() };
+        let tau = band_time_constant_at_rest(&p);
+        assert!(tau < creep::CREEP_TIME_CONSTANT_S, "a stiff band: tau_b {tau}");
+        let reduced = model(p, step(100.0, 5.0), FrictionModel::Regularized);
+        let shot = run(&reduced, 30.0, 1e-8);
+        let entries = shot.events.iter().filter(|e| e.label == model::CREEP_ENTER).count();
+        assert!(entries >= 1, "the case creeps: {:?}", shot.events);
+        let a = sampled(&reduced, &times, 30.0, 1e-11);
+        let b = sampled(&model(p, step(100.0, 5.0), FrictionModel::RegularizedFull), &times, 30.0, 1e-11);
+        let diff = a.tip_pos_m.iter().zip(&b.tip_pos_m).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        let bound = 3.0 * p.regularization_speed_m_s * tau;
+        assert!(diff < bound, "m_p {mass}: position difference {diff:e} m over 3 v_e tau_b = {bound:e} m");
+        assert!(diff > 1e-3 * bound, "m_p {mass}: the reduction should be visible above rtol 1e-11: {diff:e}");
+        diffs.push(diff);
+    }
+    assert!(diffs[1] < 0.35 * diffs[0], "error does not shrink with tau_b: {diffs:?}");
+}
+
+/// The creep mode's switches sit where creep.rs puts them: every `creep_exit` during the pulse
+/// of the stick-slip cycle at the band edge |v| = v_e (v continuous), every `creep_enter` on the
+/// entry threshold with the velocity set to v_qs (|v_qs| <= 0.9 v_e), |v| <= v_e while creeping;
+/// the full band has no creep events, and the runs agree on the headline numbers.
+#[test]
+fn creep_mode_switches_at_the_band_edge() {
+    let p = stiff_band_params();
+    let ve = p.regularization_speed_m_s;
+    let m = model(p, step(304.0, 25.0), FrictionModel::Regularized);
+    let shot = run(&m, 30.0, 1e-8);
+    let tr = shot.steps.as_ref().unwrap();
+    let vars = |i: usize| JetVars {
+        current_a: tr.current_a[i],
+        coil_pos_m: tr.coil_pos_m[i],
+        coil_vel_m_s: tr.coil_vel_m_s[i],
+        tip_pos_m: tr.tip_pos_m[i],
+        tip_vel_m_s: tr.tip_vel_m_s[i],
+        pressure_pa: tr.pressure_pa[i],
+        ..JetVars::default()
+    };
+    let (mut creeping, mut edge_exits, mut entries) = (m.is_creeping(), 0, 0);
+    assert!(creeping, "starts at rest in a stiff band");
+    let mut i = 0;
+    for ev in &shot.events {
+        // Steps up to the event: inside the band while creeping.
+        while tr.t_s[i] < ev.t_s {
+            if creeping {
+                assert!(tr.tip_vel_m_s[i].abs() <= ve * (1.0 + 1e-9), "t {}: |v| {} > v_e", tr.t_s[i], tr.tip_vel_m_s[i]);
+            }
+            i += 1;
+        }
+        // tr[i] is the step end at the event (before), tr[i + 1] the state after its reset.
+        let (before, after) = (vars(i), vars(i + 1));
+        let q = creep::QuasiSteady::at(&p, &before);
+        if ev.label == model::CREEP_EXIT {
+            assert!(q.exit(&p).abs() < 1e-6, "t {}: exit function {}", ev.t_s, q.exit(&p));
+            assert!((after.tip_vel_m_s - before.tip_vel_m_s).abs() < 1e-9, "v continuous at the exit");
+            if ev.t_s < 0.025 {
+                assert!((before.tip_vel_m_s.abs() / ve - 1.0).abs() < 1e-6, "t {}: exit at v = {}", ev.t_s, before.tip_vel_m_s);
+                edge_exits += 1;
+            }
+            creeping = false;
+        } else if ev.label == model::CREEP_ENTER {
+            assert!(q.entry(&p, before.tip_vel_m_s).abs() < 1e-6, "t {}: entry function", ev.t_s);
+            assert!((after.tip_vel_m_s - q.velocity()).abs() < 1e-12 && after.tip_vel_m_s.abs() <= 0.9 * ve);
+            entries += 1;
+            creeping = true;
+        }
+        i += 1;
+    }
+    assert!(edge_exits >= 10 && entries >= 10, "the stick-slip cycle creeps each period: {edge_exits} {entries}");
+
+    let full = run(&model(p, step(304.0, 25.0), FrictionModel::RegularizedFull), 30.0, 1e-8);
+    assert!(full.events.iter().all(|e| !e.label.starts_with("creep")));
+    assert!(shot.stats.n_steps * 2 < full.stats.n_steps, "{} vs {} steps", shot.stats.n_steps, full.stats.n_steps);
+    let (a, b) = (shot.summary, full.summary);
+    assert!((a.steady_jet_speed_m_s.unwrap() - b.steady_jet_speed_m_s.unwrap()).abs() < 1e-3);
+    assert!((a.delivered_volume_m3 / b.delivered_volume_m3 - 1.0).abs() < 1e-5);
+}
+
+/// A user term on the piston turns the reduction off (its time derivative is unknown); terms on
+/// other slots keep it.
+#[test]
+fn a_user_piston_force_integrates_the_full_band() {
+    struct PistonForce;
+    impl JetExtraTerms for PistonForce {
+        fn terms(&self, _t: f64, _x: &JetVars, _v: f64) -> ExtraTerms {
+            ExtraTerms { piston_force_n: 0.5, ..ExtraTerms::default() }
+        }
+    }
+    let base = model(stiff_band_params(), step(304.0, 25.0), FrictionModel::Regularized);
+    assert!(base.creep_enabled() && base.is_creeping());
+    let pushed = base.clone().with_extra(Arc::new(PistonForce));
+    assert!(!pushed.creep_enabled() && !pushed.is_creeping());
+    assert!(run(&pushed, 30.0, 1e-6).events.iter().all(|e| !e.label.starts_with("creep")));
+    assert!(base.with_extra(Arc::new(FlowFactor(0.9))).creep_enabled());
 }
