@@ -49,7 +49,7 @@ def test_gas_runs_keep_their_invariants(params, effects, pulse_ms, pressure_bar,
 @settings(max_examples=examples(30))
 @given(params=plausible_params("jet"), effects=effect_params("jet"), voltage=st.floats(0.0, 400.0),
        duration_ms=st.floats(0.5, 25.0), tail_ms=st.floats(0.0, 20.0),
-       friction=st.sampled_from(["regularized", "stick-slip"]))
+       friction=st.sampled_from(["regularized", "regularized-full", "stick-slip"]))
 def test_jet_shots_keep_their_invariants(params, effects, voltage, duration_ms, tail_ms, friction):
     try:
         model = JetInjector({**params, **effects})
@@ -69,3 +69,46 @@ def test_jet_shots_keep_their_invariants(params, effects, voltage, duration_ms, 
     assert all(v is None or np.isfinite(v) for v in summary.values()), summary
     e = shot.energy
     assert abs(e["residual_J"]) <= 1e-6 * max(e["electrical_input_J"], 1e-9) + 1e-12, e
+
+
+#: The creep reduction's agreement with the full band (docs/numerics.md, "Stiffness"): its
+#: position error is ~v_e m_p / c per band entry, below 3e-7 m by the creep floor; 1e-3 mm is
+#: 20 times below the 0.02 mm bench noise.
+CREEP_POSITION_TOL_MM = 1e-3
+
+
+@settings(max_examples=examples(20))
+@given(params=plausible_params("jet"), voltage=st.floats(50.0, 400.0), duration_ms=st.floats(1.0, 25.0))
+def test_jet_creep_reduction_agrees_with_the_full_band(params, voltage, duration_ms):
+    """Over random plausible sets: friction='regularized' (the creeping piston on its slow
+    manifold) against 'regularized-full' (eq. 5's band integrated), both at rtol 1e-10: no NaN,
+    positions within CREEP_POSITION_TOL_MM. Where a growing Stribeck oscillation makes the
+    trajectory itself sensitive (docs/numerics.md: the full band moves by 2e-3 mm from rtol 1e-11
+    to 1e-10 there), the bound is the full band's own change from rtol 1e-10 to 1e-9."""
+    try:
+        model = JetInjector(params)
+        t_end = duration_ms + 5.0
+        t = np.linspace(0.0, t_end, 301)
+        run = {fr: model.simulate(voltage=voltage, duration_ms=duration_ms, t_end_ms=t_end, friction=fr,
+                                  rtol=1e-10, atol=1e-10, sample_times_ms=t)
+               for fr in ("regularized", "regularized-full")}
+    except ValueError as err:
+        refused(err)
+        return
+    red, full = run["regularized"], run["regularized-full"]
+    creeps = any(label.startswith("creep") for _, label in
+                 model.simulate(voltage=voltage, duration_ms=duration_ms, t_end_ms=t_end).events)
+    event("creeps" if creeps else "never creeps")
+    for name, a in red.arrays().items():
+        assert not np.any(np.isnan(a)) or red.stopped_early, name
+    assert red.stopped_early == full.stopped_early
+    live = ~np.isnan(full.tip_position_mm)
+    diff = max(np.max(np.abs(red.tip_position_mm - full.tip_position_mm)[live]),
+               np.max(np.abs(red.coil_position_mm - full.coil_position_mm)[live]))
+    if diff > CREEP_POSITION_TOL_MM:
+        coarse = model.simulate(voltage=voltage, duration_ms=duration_ms, t_end_ms=t_end, friction="regularized-full",
+                                rtol=1e-9, atol=1e-9, sample_times_ms=t)
+        own = max(np.max(np.abs(coarse.tip_position_mm - full.tip_position_mm)[live]),
+                  np.max(np.abs(coarse.coil_position_mm - full.coil_position_mm)[live]))
+        event("sensitive trajectory")
+        assert diff <= own, (diff, own)

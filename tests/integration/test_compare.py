@@ -206,9 +206,12 @@ def test_parameters_of_two_forms_cannot_be_freed_together(clean_chart):
 def test_a_run_that_fails_is_named_by_its_experiment():
     """The core reports a failing item by its index; the message names the data's experiment."""
     data = table(JetInjector(), seed=3, times_ms=(1.0, 2.0), std=0.05)
-    stiff = JetInjector().with_params(preload_force_N=1e3, breakaway_ratio=10.0)  # allowed, but very stiff
+    # Allowed, but eq. 5's band is very stiff (m_p / c = 2e-9 s): the full band needs more than
+    # the prediction's step cap; the default creep reduction runs it.
+    stiff = JetInjector().with_params(preload_force_N=1e3, breakaway_ratio=10.0)
+    assert np.all(np.isfinite(compare(stiff, data).frame["residual"]))
     with pytest.raises(ValueError) as info:
-        compare(stiff, data)
+        compare(stiff, data, friction="regularized-full")
     msg = str(info.value)
     experiment = data.experiments()[0]
     assert f"the model cannot run experiment {experiment} (step_voltage_V = 304" in msg, msg

@@ -1,7 +1,9 @@
 """The Rust jet-injector model against the independent pure-Python reference
 (tests/reference/jet.py: scipy DOP853, written from the paper and this project's reading of it only). Same
 equations (eq. 8 exactly: laminar_jet_speed_m_s = 0; and the default blend, which differs
-from eq. 8 by < 1e-6 above 1 kPa), regularised friction, C_BF = 1.1."""
+from eq. 8 by < 1e-6 above 1 kPa), regularised friction with eq. 5's band integrated in full
+(jetcore's friction='regularized-full'), C_BF = 1.1; and jetcore's default creep reduction
+within its own bound of the reference."""
 
 import numpy as np
 import pytest
@@ -16,10 +18,12 @@ def pair(request):
     r = ref.simulate(volts, dur, t_end, rtol=1e-9)
     inside = r.t_ms[(r.t_ms > 0.0) & (r.t_ms <= t_end)]
     times = np.unique(inside[:: max(1, len(inside) // 400)])
+    # key -> (laminar_jet_speed_m_s, friction); "creep": the default friction, its default blend.
+    runs = {0.0: (0.0, "regularized-full"), 0.0625: (0.0625, "regularized-full"), "creep": (0.0625, "regularized")}
     ours = {
-        vt: JetInjector().with_params(laminar_jet_speed_m_s=vt).simulate(
-            voltage=volts, duration_ms=dur, t_end_ms=t_end, rtol=1e-10, sample_times_ms=times)
-        for vt in (0.0, 0.0625)
+        key: JetInjector().with_params(laminar_jet_speed_m_s=vt).simulate(
+            voltage=volts, duration_ms=dur, t_end_ms=t_end, rtol=1e-10, sample_times_ms=times, friction=friction)
+        for key, (vt, friction) in runs.items()
     }
     return r, times, ours
 
@@ -53,3 +57,23 @@ def test_trajectories_match_the_reference(pair, vt):
     wet = at(r.pressure_MPa) > 1e-3
     np.testing.assert_allclose(o.jet_speed_m_s[wet], at(r.jet_speed_m_s)[wet], rtol=1e-5)
     np.testing.assert_allclose(o.delivered_volume_uL, at(r.volume_uL), atol=1e-5)
+
+
+#: The creep reduction's position bound (rust/core/src/models/jet/creep.rs): ~3 v_e tau_b with
+#: tau_b at most CREEP_EXIT_FACTOR (2) x the 3e-6 s floor, at v_e = 0.01 m/s: 1.8e-4 mm.
+CREEP_BOUND_MM = 3 * 0.01 * 2 * 3e-6 * 1e3
+
+
+def test_the_creep_reduction_stays_within_its_bound_of_the_reference(pair):
+    """jetcore's default friction (the creeping piston on its slow manifold, docs/numerics.md
+    "Stiffness") against the reference's full band: positions within the reduction's bound,
+    the headline numbers unchanged to 1e-6."""
+    r, times, ours = pair
+    o = ours["creep"]
+    at = lambda a: np.interp(times, r.t_ms, a)  # noqa: E731
+    np.testing.assert_allclose(o.tip_position_mm, at(r.piston_position_mm), atol=CREEP_BOUND_MM)
+    np.testing.assert_allclose(o.coil_position_mm, at(r.coil_position_mm), atol=CREEP_BOUND_MM)
+    s, rs = o.summary(), r.summary
+    assert s["steady_jet_speed_m_s"] == pytest.approx(rs["steady_jet_speed_m_s"], rel=1e-6)
+    assert s["peak_jet_speed_m_s"] == pytest.approx(rs["peak_jet_speed_m_s"], rel=1e-6)
+    assert s["delivered_volume_uL"] == pytest.approx(rs["delivered_volume_uL"], rel=1e-5)

@@ -241,6 +241,9 @@ def test_perturbed_base_parameters_match_jetcore():
 # ---------------------------------------------------------------------------------------------
 
 JET_TIMES_MS = np.linspace(0.25, 35.0, 140)
+#: The reference integrates eq. 5's band in full; so does jetcore's 'regularized-full' (its
+#: default creep reduction is checked against the reference in test_jet_reference.py).
+JET_EXACT_FRICTION = "regularized-full"
 
 
 @pytest.fixture(scope="module")
@@ -261,7 +264,7 @@ def test_jet_effect_matches_jetcore(name, jet_base):
     r = jet.simulate(304.0, 25.0, 35.0, params=replace(jet.DEFAULT, **{name: value}),
                      sample_times_ms=JET_TIMES_MS)
     o = JetInjector.default().with_params(**{name: value}).simulate(
-        voltage=304, duration_ms=25, t_end_ms=35, sample_times_ms=JET_TIMES_MS)
+        voltage=304, duration_ms=25, t_end_ms=35, sample_times_ms=JET_TIMES_MS, friction=JET_EXACT_FRICTION)
     # The effect is visible at this size.
     assert np.max(np.abs(r.piston_position_mm - jet_base.piston_position_mm)) > 0.05
     np.testing.assert_allclose(o.coil_position_mm, r.coil_position_mm, rtol=0, atol=1e-6)
@@ -276,7 +279,7 @@ def test_jet_all_effects_at_once_match_jetcore():
     r = jet.simulate(304.0, 25.0, 35.0, params=replace(jet.DEFAULT, **JET_EFFECTS),
                      sample_times_ms=JET_TIMES_MS[::4])
     o = JetInjector.default().with_params(**JET_EFFECTS).simulate(
-        voltage=304, duration_ms=25, t_end_ms=35, sample_times_ms=JET_TIMES_MS[::4])
+        voltage=304, duration_ms=25, t_end_ms=35, sample_times_ms=JET_TIMES_MS[::4], friction=JET_EXACT_FRICTION)
     np.testing.assert_allclose(o.coil_position_mm, r.coil_position_mm, rtol=0, atol=1e-6)
     np.testing.assert_allclose(o.tip_position_mm, r.piston_position_mm, rtol=0, atol=1e-6)
     wet = r.pressure_MPa > 1e-3

@@ -21,7 +21,7 @@ PAPER_SUMMARY_KEYS = {
 }
 
 
-@pytest.mark.parametrize("friction", ["regularized", "stick-slip"])
+@pytest.mark.parametrize("friction", ["regularized", "regularized-full", "stick-slip"])
 def test_paper_step_response(friction):
     """docs/models/jet.md: 304 V / 25 ms -> steady ~180 m/s, peak ~205 m/s at ~4 ms, ~36 A,
     ~13 mm of stroke in 25 ms."""
@@ -228,7 +228,7 @@ _phys = st.fixed_dictionaries(
     params=_phys,
     voltage=st.floats(0.0, 350.0),
     duration_ms=st.floats(1.0, 12.0),
-    friction=st.sampled_from(["regularized", "stick-slip"]),
+    friction=st.sampled_from(["regularized", "regularized-full", "stick-slip"]),
 )
 def test_random_physical_shots_keep_the_invariants(params, voltage, duration_ms, friction):
     m = JetInjector(params)

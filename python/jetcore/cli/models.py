@@ -209,8 +209,10 @@ def add_jet(sub) -> None:
                                    "docs/models/jet.md) from rest under a voltage step.")
     p.add_argument("--voltage", type=finite_float, default=304.0, help="step voltage [V] (default 304)")
     p.add_argument("--duration-ms", type=finite_float, default=25.0, help="step duration [ms] (default 25)")
-    p.add_argument("--friction", choices=["regularized", "stick-slip"], default="regularized",
-                   help="piston friction: the paper's regularized law (eq. 5) or exact stick-slip")
+    p.add_argument("--friction", choices=["regularized", "regularized-full", "stick-slip"], default="regularized",
+                   help="piston friction: the paper's regularized law (eq. 5; a creeping piston on its slow "
+                        "manifold where the band is stiff), the same with the band integrated in full, or "
+                        "exact stick-slip")
     p.add_argument("--t-end-ms", type=finite_float, default=None, help="end of the run [ms] (default: pulse end + 10)")
     p.add_argument("--rtol", type=finite_float, default=1e-8, help="relative tolerance of dopri5 (default 1e-8)")
     p.add_argument("--json", action="store_true", help="print one JSON object")

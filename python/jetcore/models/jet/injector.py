@@ -25,8 +25,12 @@ from jetcore import arguments as arg
 __all__ = ["JetInjector", "JetResult", "JetSweep", "param_specs", "sweep", "FRICTION_MODELS", "EFFECTS",
            "SUMMARY_KEYS", "INTEGRATORS"]
 
-FRICTION_MODELS = ("regularized", "stick-slip")
-_FRICTION_ALIASES = {"regularised": "regularized", "stick_slip": "stick-slip", "stickslip": "stick-slip"}
+#: 'regularized': paper eq. 5 with the piston on its slow manifold where the band is stiff (the
+#: creep reduction, docs/numerics.md "Stiffness"); 'regularized-full': eq. 5 with the band
+#: integrated in full (the reduction's reference); 'stick-slip': exact Coulomb stick-slip.
+FRICTION_MODELS = ("regularized", "regularized-full", "stick-slip")
+_FRICTION_ALIASES = {"regularised": "regularized", "regularised-full": "regularized-full",
+                     "stick_slip": "stick-slip", "stickslip": "stick-slip"}
 INTEGRATORS = tuple(arg.INTEGRATORS["names"])
 
 # Result arrays: name at this edge, core column (SI), factor from SI.
@@ -289,8 +293,9 @@ class JetInjector:
         Drive: a step of ``voltage`` V (default 304) for ``duration_ms`` (default 25), or
         ``voltage_trace=(t_ms, volts)``, linearly interpolated (times strictly increasing,
         held at the end values outside). ``t_end_ms`` defaults to the pulse end + 10 ms (step)
-        or the last trace time. ``friction``: 'regularized' (paper eq. 5) or 'stick-slip'
-        (exact). ``integrator``: 'dopri5' or 'rodas' (``rtol``; ``atol`` in the state's solver
+        or the last trace time. ``friction``: 'regularized' (paper eq. 5; where its band is
+        stiff the creeping piston is taken on its slow manifold, docs/numerics.md "Stiffness"),
+        'regularized-full' (eq. 5's band integrated in full) or 'stick-slip' (exact). ``integrator``: 'dopri5' or 'rodas' (``rtol``; ``atol`` in the state's solver
         units A, mm, m/s, MPa, uL, N, default 1e-3 rtol; RODAS pays only for a stiff time
         constant such as a short eddy-current lag, docs/numerics.md) or 'rk4' / 'euler' (fixed
         ``dt_ms``).

@@ -17,8 +17,8 @@ __all__ = ["JetProblem"]
 
 class JetProblem(ModelProblem):
     """A jet-injector model next to jet-injector trace measurements; ``friction`` is
-    'regularized' (paper eq. 5) or 'stick-slip'. Per predicted row it has ``time_ms`` and
-    ``experiment``."""
+    'regularized' (paper eq. 5, with the creep reduction of docs/numerics.md "Stiffness"),
+    'regularized-full' or 'stick-slip'. Per predicted row it has ``time_ms`` and ``experiment``."""
 
     kind = "jet_injector"
     #: The eddy-current lag of the motor force: stiff for DOPRI5 below 1e-3 ms (see
