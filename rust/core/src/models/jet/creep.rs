@@ -44,16 +44,51 @@ use super::state::JetVars;
 /// within a factor of about 2 of the step the rest of the shot takes at rtol 1e-8 (23 us on
 /// average at the defaults), so a softer band costs little (measured, docs/numerics.md
 /// "Stiffness": a floor of 1e-5 s gives the same step counts within 3 %, with 4 times the median
-/// position error). The reduction's position error, ~v_e tau_b per band entry, stays below
-/// v_e CREEP_EXIT_FACTOR tau_floor = 3e-7 m at the largest plausible v_e (0.05 m/s), 70 times
-/// below the 0.02 mm bench noise.
+/// position error). The reduction's position error, (1-3) v_e tau_b, stays below
+/// 3 v_e CREEP_EXIT_FACTOR tau_floor ~ 1e-6 m at the largest plausible v_e (0.05 m/s), 20 times
+/// below the 0.02 mm bench noise (measured: at most 3e-7 m over 24 random plausible sets).
 pub const CREEP_TIME_CONSTANT_S: f64 = 3e-6;
 
 /// The band leaves creep when tau_b exceeds this multiple of [`CREEP_TIME_CONSTANT_S`].
 pub const CREEP_EXIT_FACTOR: f64 = 2.0;
 
-/// The piston enters creep only while |v_qs| <= this fraction of v_e (it leaves at v_e).
-pub const CREEP_ENTRY_SPEED: f64 = 0.9;
+/// The piston enters creep only while |v_qs| <= this fraction of v_e (it leaves at v_e): the
+/// exit function starts clearly below zero after an entry (at 1 it could start at zero and be
+/// missed). Not lower: a piston can creep for milliseconds just under v_e (measured: at
+/// 0.95 v_e for 4 ms after a pulse, which 0.9 left to the stiff full band).
+pub const CREEP_ENTRY_SPEED: f64 = 0.99;
+
+/// The band's slope of one parameter set, c = D_P + F_fr(v_e) / v_e = c_0 + s F_C by eqs. 3-5
+/// with c_0 = D_P + C_VF and s = (1 + (C_BF - 1) exp(-C_TA v_e)) / v_e, taken once (the event
+/// functions evaluate it at every sample of every step).
+#[derive(Clone, Copy, Debug)]
+pub struct Band {
+    base: f64,
+    per_coulomb: f64,
+}
+
+impl Band {
+    pub fn new(p: &JetParams) -> Self {
+        let ve = p.regularization_speed_m_s;
+        Band {
+            base: p.piston_damping_N_s_m + p.viscous_friction_N_s_m,
+            per_coulomb: (1.0 + (p.breakaway_ratio - 1.0) * (-p.stribeck_coeff_s_m * ve).exp()) / ve,
+        }
+    }
+
+    /// The quasi-steady state at state `x` (whatever its velocity: F_rest and c do not depend
+    /// on it). The creep mode runs only without a user force on the piston
+    /// (`JetExtraTerms::acts_on_piston`), so F_rest is the tip spring and the pressure alone.
+    #[inline]
+    pub fn at(&self, p: &JetParams, x: &JetVars) -> QuasiSteady {
+        let pressure = x.pressure_pos();
+        QuasiSteady {
+            rest_force: effects::tip_force(p, x.tip_compression_m()) - pressure * p.piston_area_m2,
+            slope: self.base + self.per_coulomb * friction::coulomb_force(p, pressure),
+            slope_per_pa: self.per_coulomb * p.coulomb_pressure_coeff_m2,
+        }
+    }
+}
 
 /// The quasi-steady state of the tip in the band at one state.
 #[derive(Clone, Copy, Debug)]
@@ -62,19 +97,14 @@ pub struct QuasiSteady {
     pub rest_force: f64,
     /// c = D_P + F_fr(v_e) / v_e (N s/m), the band's total damping slope.
     pub slope: f64,
+    /// dc/dP (N s/m per Pa) for P > 0.
+    pub slope_per_pa: f64,
 }
 
 impl QuasiSteady {
-    /// At state `x` (whatever its velocity: F_rest and c do not depend on it). The creep mode
-    /// runs only without a user force on the piston (`JetExtraTerms::acts_on_piston`), so
-    /// F_rest is the tip spring and the pressure alone.
-    #[inline]
+    /// At state `x` of a model with parameters `p` ([`Band::at`]).
     pub fn at(p: &JetParams, x: &JetVars) -> Self {
-        let pressure = x.pressure_pos();
-        QuasiSteady {
-            rest_force: effects::tip_force(p, x.tip_compression_m()) - pressure * p.piston_area_m2,
-            slope: p.piston_damping_N_s_m + friction::band_slope(p, friction::coulomb_force(p, pressure)),
-        }
+        Band::new(p).at(p, x)
     }
 
     /// v_qs = F_rest / c (m/s); only meaningful where the band is stiff (c > 0).
@@ -101,7 +131,7 @@ impl QuasiSteady {
     }
 
     /// Entry function (falls through zero into the creep region): the largest of
-    /// |v| / v_e - 1, |v_qs| / (0.9 v_e) - 1 and 1 - tau_floor / tau_b, at tip velocity `v`.
+    /// |v| / v_e - 1, |v_qs| / (0.99 v_e) - 1 and 1 - tau_floor / tau_b, at tip velocity `v`.
     #[inline]
     pub fn entry(&self, p: &JetParams, v: f64) -> f64 {
         let band = v.abs() / p.regularization_speed_m_s - 1.0;
@@ -121,6 +151,65 @@ impl QuasiSteady {
     pub fn velocity_rate(&self, p: &JetParams, e: &JetTerms, pressure_rate: f64) -> f64 {
         let v = self.velocity();
         let k = effects::tip_stiffness(p, e.compression);
-        (k * (e.x.coil_vel_m_s - v) - (p.piston_area_m2 + v * friction::band_slope_per_pa(p)) * pressure_rate) / self.slope
+        (k * (e.x.coil_vel_m_s - v) - (p.piston_area_m2 + v * self.slope_per_pa) * pressure_rate) / self.slope
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn band_is_eq_5_slope_and_v_qs_is_its_equilibrium() {
+        let p = JetParams { piston_damping_N_s_m: 0.3, tip_cubic_stiffness: 2e9, ..JetParams::default() };
+        let band = Band::new(&p);
+        // Compression 0.02 mm: v_qs inside the band at each of the pressures below.
+        let d = 2e-5;
+        let x = |pressure_pa: f64| JetVars { coil_pos_m: 1e-3 + d, tip_pos_m: 1e-3, pressure_pa, ..JetVars::default() };
+        for pr in [0.0, 1e6, 2e7] {
+            let q = band.at(&p, &x(pr));
+            let slope = p.piston_damping_N_s_m + friction::band_slope(&p, friction::coulomb_force(&p, pr));
+            assert!((q.slope - slope).abs() < 1e-12 * slope, "P {pr}: {} vs {slope}", q.slope);
+            // At v_qs eq. 2 with eq. 5's line has no acceleration left.
+            let v = q.velocity();
+            assert!(v.abs() < p.regularization_speed_m_s, "P {pr}: v_qs {v}");
+            let net = effects::tip_force(&p, d) - pr * p.piston_area_m2
+                - p.piston_damping_N_s_m * v
+                - friction::regularized_friction(&p, friction::coulomb_force(&p, pr), v);
+            assert!(net.abs() < 1e-9 * q.rest_force.abs(), "P {pr}: net force {net}");
+        }
+        // dc/dP, a difference quotient of eq. 4 in P.
+        let fd = (band.at(&p, &x(2e6)).slope - band.at(&p, &x(1e6)).slope) / 1e6;
+        let q = band.at(&p, &x(1e6));
+        assert!((fd - q.slope_per_pa).abs() < 1e-9 * fd, "{fd} vs {}", q.slope_per_pa);
+        // Stiffness number and thresholds: tau_floor c / m_p.
+        assert!((q.stiffness(&p) - CREEP_TIME_CONSTANT_S * q.slope / p.piston_mass_kg).abs() < 1e-15);
+        assert!(q.entry(&p, 0.02) > 0.0, "outside the band");
+    }
+
+    #[test]
+    fn velocity_rate_is_the_derivative_of_v_qs_along_the_reduced_flow() {
+        let p = JetParams { tip_cubic_stiffness: 2e9, preload_force_N: 18.0, ..JetParams::default() };
+        let band = Band::new(&p);
+        // A state and the rates of d and P the reduced flow gives it (coil moving, pressure rising).
+        let x0 = JetVars { coil_pos_m: 1.5e-3, tip_pos_m: 1.0e-3, coil_vel_m_s: 0.3, pressure_pa: 2e6, ..JetVars::default() };
+        let q0 = band.at(&p, &x0);
+        let v = q0.velocity();
+        let dp = 3e9; // Pa/s
+        let h = 1e-9;
+        let x1 = JetVars {
+            coil_pos_m: x0.coil_pos_m + h * x0.coil_vel_m_s,
+            tip_pos_m: x0.tip_pos_m + h * v,
+            pressure_pa: x0.pressure_pa + h * dp,
+            ..x0
+        };
+        let fd = (band.at(&p, &x1).velocity() - v) / h;
+        let e = JetTerms {
+            x: JetVars { tip_vel_m_s: v, ..x0 },
+            compression: x0.tip_compression_m(),
+            ..crate::models::jet::JetInjector::paper_default().unwrap().terms(0.0, &x0.to_state(), 0.0)
+        };
+        let rate = q0.velocity_rate(&p, &e, dp);
+        assert!((rate - fd).abs() < 1e-5 * fd.abs(), "{rate} vs {fd}");
     }
 }

@@ -89,14 +89,6 @@ pub fn regularized_friction(p: &JetParams, f_c: f64, v: f64) -> f64 {
     }
 }
 
-/// d(eq. 5's band slope)/dP (N s/m per Pa): the slope F_fr(v_e) / v_e grows with F_C (eq. 4),
-/// C_CFF (1 + (C_BF - 1) exp(-C_TA v_e)) / v_e for P > 0.
-#[inline]
-pub fn band_slope_per_pa(p: &JetParams) -> f64 {
-    let ve = p.regularization_speed_m_s;
-    p.coulomb_pressure_coeff_m2 * (1.0 + (p.breakaway_ratio - 1.0) * (-p.stribeck_coeff_s_m * ve).exp()) / ve
-}
-
 /// Eq. 5's slope inside the band, F_fr(v_e) / v_e (N s/m), at Coulomb force `f_c`.
 #[inline]
 pub fn band_slope(p: &JetParams, f_c: f64) -> f64 {
@@ -126,11 +118,8 @@ mod tests {
         assert!((stribeck_magnitude(&p, 4.0, 0.0) - 4.4).abs() < 1e-12);
         let fast = stribeck_magnitude(&p, 4.0, 10.0);
         assert!((fast - (4.0 + 93.6)).abs() < 1e-6);
-        // The band's slope and its pressure derivative (a difference quotient of eq. 4 in P).
-        let slope = |pr: f64| band_slope(&p, coulomb_force(&p, pr));
-        assert!((slope(0.0) * ve - regularized_friction(&p, 4.0, ve)).abs() < 1e-12);
-        let fd = (slope(2e6) - slope(1e6)) / 1e6;
-        assert!((fd - band_slope_per_pa(&p)).abs() < 1e-9 * fd, "{fd} vs {}", band_slope_per_pa(&p));
+        // The band's slope is eq. 5's line.
+        assert!((band_slope(&p, 4.0) * ve - regularized_friction(&p, 4.0, ve)).abs() < 1e-12);
     }
 
     #[test]

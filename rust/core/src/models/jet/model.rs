@@ -32,7 +32,7 @@
 //! (`ampoule_empty`): eq. 7 is singular at y2 = L_f.
 
 use super::drive::Drive;
-use super::creep::QuasiSteady;
+use super::creep::{Band, QuasiSteady};
 use super::effects::{self, ExtraTerms, JetExtraTerms};
 use super::friction::{self, FrictionModel};
 use super::orifice;
@@ -93,6 +93,7 @@ pub struct JetInjector {
     contact: Contact,
     /// The tip creeps on its slow manifold ([`super::creep`]).
     creeping: bool,
+    band: Band,
 }
 
 impl std::fmt::Debug for JetInjector {
@@ -129,7 +130,7 @@ impl JetInjector {
             rest_steps: 0.0,
         };
         let mut m =
-            JetInjector { params, drive, friction, extra: None, piece: 0, contact: Contact::new(cfg, Motion::Stuck), creeping: false };
+            JetInjector { params, drive, friction, extra: None, piece: 0, contact: Contact::new(cfg, Motion::Stuck), creeping: false, band: Band::new(&params) };
         m.start(0.0);
         Ok(m)
     }
@@ -171,7 +172,7 @@ impl JetInjector {
         let terms = self.terms(t0, &y0, self.drive.voltage_on(self.piece, t0));
         let forces = self.contact_forces(&terms, 0.0);
         self.contact.motion = Contact::initial_motion(&self.contact.cfg, 0.0, 0.0, &forces);
-        self.creeping = self.creep_enabled() && QuasiSteady::at(&self.params, &terms.x).entry(&self.params, 0.0) < 0.0;
+        self.creeping = self.creep_enabled() && self.band.at(&self.params, &terms.x).entry(&self.params, 0.0) < 0.0;
         y0
     }
 
@@ -278,7 +279,7 @@ impl JetInjector {
 
     /// The quasi-steady tip velocity v_qs = F_rest / c at state `y` (m/s, creep.rs).
     fn creep_velocity(&self, y: &JetState) -> f64 {
-        QuasiSteady::at(&self.params, &JetVars::from_state(y)).velocity()
+        self.band.at(&self.params, &JetVars::from_state(y)).velocity()
     }
 
     /// The fluid column L_f - y2 (m), bounded below so trial stages never divide by ~0.
@@ -307,7 +308,7 @@ impl System<JET_N> for JetInjector {
         let p = &self.params;
         let mut e = self.terms(t, y, self.drive.voltage_on(self.piece, t));
         // Creep: the tip moves at v_qs (creep.rs), whatever the velocity state holds.
-        let creep = self.creeping.then(|| QuasiSteady::at(p, &e.x));
+        let creep: Option<QuasiSteady> = self.creeping.then(|| self.band.at(p, &e.x));
         if let Some(q) = creep {
             let v = q.velocity();
             e.tip_applied -= p.piston_damping_N_s_m * (v - e.x.tip_vel_m_s);
@@ -361,7 +362,7 @@ impl System<JET_N> for JetInjector {
             }
             _ if self.friction == FrictionModel::Regularized => {
                 let x = JetVars::from_state(y);
-                let q = QuasiSteady::at(&self.params, &x);
+                let q = self.band.at(&self.params, &x);
                 if self.creeping {
                     (q.exit(&self.params), Direction::Rising)
                 } else {

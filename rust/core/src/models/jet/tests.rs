@@ -533,7 +533,7 @@ fn creep_matches_the_full_band_within_its_time_constant() {
 
 /// The creep mode's switches sit where creep.rs puts them: every `creep_exit` during the pulse
 /// of the stick-slip cycle at the band edge |v| = v_e (v continuous), every `creep_enter` on the
-/// entry threshold with the velocity set to v_qs (|v_qs| <= 0.9 v_e), |v| <= v_e while creeping;
+/// entry threshold with the velocity set to v_qs (|v_qs| <= 0.99 v_e), |v| <= v_e while creeping;
 /// the full band has no creep events, and the runs agree on the headline numbers.
 #[test]
 fn creep_mode_switches_at_the_band_edge() {
@@ -575,7 +575,7 @@ fn creep_mode_switches_at_the_band_edge() {
             creeping = false;
         } else if ev.label == model::CREEP_ENTER {
             assert!(q.entry(&p, before.tip_vel_m_s).abs() < 1e-6, "t {}: entry function", ev.t_s);
-            assert!((after.tip_vel_m_s - q.velocity()).abs() < 1e-12 && after.tip_vel_m_s.abs() <= 0.9 * ve);
+            assert!((after.tip_vel_m_s - q.velocity()).abs() < 1e-12 && after.tip_vel_m_s.abs() <= creep::CREEP_ENTRY_SPEED * ve);
             entries += 1;
             creeping = true;
         }
