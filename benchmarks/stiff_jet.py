@@ -21,6 +21,10 @@ A jet prediction: 3 step experiments (200, 304, 400 V), coil and piston position
 30 ms (1806 observations, the size of a three-step jet diagnosis), for 9 parameter sets (a
 finite-difference Jacobian of 8 free parameters), serial, both methods at rtol 1e-6 and 1e-8.
 
+``--friction``: the jet's friction law, by default 'regularized-full' (eq. 5's band integrated
+in full, where it is stiff: the tables of docs/numerics.md "Stiffness" were measured so, before
+the creep reduction); 'regularized' is the default creep reduction (benchmarks/creep_jet.py).
+
 Timings depend on the machine and its load (methods are interleaved so that both see the same).
 """
 
@@ -46,8 +50,9 @@ RTOLS = (1e-6, 1e-8)
 REFERENCE = dict(integrator="dopri5", rtol=1e-12, atol=1e-12)
 
 
-def timed(fns: dict, repeat: int) -> dict:
-    """Median seconds of each function, the functions interleaved round by round."""
+def timings(fns: dict, repeat: int) -> dict:
+    """Seconds of each of `repeat` runs of each function (after a warm-up), the functions
+    interleaved round by round so that all see the same machine load."""
     secs = {k: [] for k in fns}
     for f in fns.values():
         f()  # warm-up
@@ -56,10 +61,15 @@ def timed(fns: dict, repeat: int) -> dict:
             t0 = time.perf_counter()
             f()
             secs[k].append(time.perf_counter() - t0)
-    return {k: statistics.median(v) for k, v in secs.items()}
+    return secs
 
 
-def shots(repeat: int) -> None:
+def timed(fns: dict, repeat: int) -> dict:
+    """Median seconds of each function (:func:`timings`)."""
+    return {k: statistics.median(v) for k, v in timings(fns, repeat).items()}
+
+
+def shots(repeat: int, friction: str) -> None:
     samples = np.arange(0.0, T_END_MS, 0.01)
     print("jet shots: 25 ms step, t_end 30 ms; time [ms] (median), accepted steps, f evaluations, "
           "max |position - reference| [mm]")
@@ -69,7 +79,7 @@ def shots(repeat: int) -> None:
         model = JetInjector.default().with_params(**params) if params else JetInjector.default()
         for volts in VOLTAGES:
             run = lambda **kw: model.simulate(volts, DURATION_MS, t_end_ms=T_END_MS,  # noqa: E731
-                                              sample_times_ms=samples, **kw)
+                                              sample_times_ms=samples, friction=friction, **kw)
             ref = run(**REFERENCE)
             for rtol in RTOLS:
                 fns = {m: (lambda m=m: run(integrator=m, rtol=rtol)) for m in METHODS}
@@ -84,7 +94,7 @@ def shots(repeat: int) -> None:
                       f"{secs['rodas'] / secs['dopri5']:5.2f}")
 
 
-def prediction(repeat: int) -> None:
+def prediction(repeat: int, friction: str) -> None:
     obs_t = np.round(np.arange(0.0, T_END_MS + 1e-9, 0.1), 6)
     experiments = [{"step_voltage_V": v, "step_duration_ms": DURATION_MS, "t_end_ms": T_END_MS,
                     "observations": [(q, float(t)) for q in ("coil_position", "piston_position") for t in obs_t]}
@@ -96,7 +106,8 @@ def prediction(repeat: int) -> None:
         base = JetInjector.default().with_params(**params) if params else JetInjector.default()
         sets = [base.with_params(preload_force_N=base.value_of("preload_force_N") * (1.0 + 1e-3 * k)).all_params()
                 for k in range(9)]
-        predict = lambda **kw: _core.jet_predict(sets, experiments, parallel=False, **kw)[0]  # noqa: E731
+        predict = lambda **kw: _core.jet_predict(sets, experiments, parallel=False, friction=friction,  # noqa: E731
+                                                 **kw)[0]
         ref = predict(**REFERENCE)
         for rtol in RTOLS:
             fns = {m: (lambda m=m: predict(integrator=m, rtol=rtol)) for m in METHODS}
@@ -134,9 +145,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5, help="timed runs per method (median)")
     ap.add_argument("--no-gas", action="store_true", help="skip the gas-injector check")
+    ap.add_argument("--friction", default="regularized-full", choices=["regularized-full", "regularized"],
+                    help="the jet's friction law (default: eq. 5's band in full)")
     a = ap.parse_args(argv)
-    shots(a.repeat)
-    prediction(a.repeat)
+    shots(a.repeat, a.friction)
+    prediction(a.repeat, a.friction)
     if not a.no_gas:
         gas(a.repeat)
     return 0
