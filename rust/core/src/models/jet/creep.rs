@@ -11,8 +11,9 @@
 //! enters c as C_VF), a velocity that relaxes to F_rest / c with the time constant
 //! tau_b = m_p / c (4.5e-6 s at the defaults at P = 0, 5e-7 s at 4 MPa, 1e-6 s at the
 //! diagnosis set of docs/numerics.md, below 1e-8 s at a heavy preload on a light piston), while
-//! the rest of the model moves on 1e-4 s and slower. Where tau_b is below [`CREEP_TIME_CONSTANT_S`] the piston is taken on its
-//! slow manifold (Tikhonov's singular-perturbation reduction, first order):
+//! the rest of the model moves on 1e-4 s and slower. Where tau_b is below
+//! [`CREEP_TIME_CONSTANT_S`] the piston is taken on its slow manifold (Tikhonov's
+//! singular-perturbation reduction, first order):
 //!
 //! ```text
 //! v = v_qs = F_rest / c,    dv_qs/dt = (F_tip'(d) (y1' - v_qs) - (A_p + v_qs dc/dP) P') / c
@@ -21,9 +22,9 @@
 //! y2' = v_qs drives the positions and eq. 7; the velocity state carries v_qs (its rate above,
 //! the chain rule along the reduced flow) so that every output read from the state (the
 //! velocity, eq. 5's friction force, the energy audit) stays that of the reduced motion. The
-//! reduction's error is O(tau_b) in time: positions move by ~v tau_b (below 1e-7 m), velocities
-//! by ~tau_b dv_qs/dt; skipping the fast transient where the piston enters the band moves it by
-//! at most ~v_e tau_b.
+//! reduction's error is O(tau_b) in time: the creeping motion lags the reduced one by ~tau_b
+//! (positions by ~|v| tau_b, velocities by ~tau_b dv_qs/dt), and skipping the fast transient
+//! where the piston enters the band moves it by at most ~v_e tau_b.
 //!
 //! Mode switches (events of [`super::JetInjector`]), with hysteresis so that a switch never
 //! lands on the other switch's threshold:
@@ -46,7 +47,7 @@ use super::state::JetVars;
 /// "Stiffness": a floor of 1e-5 s gives the same step counts within 3 %, with 4 times the median
 /// position error). The reduction's position error, (1-3) v_e tau_b, stays below
 /// 3 v_e CREEP_EXIT_FACTOR tau_floor ~ 1e-6 m at the largest plausible v_e (0.05 m/s), 20 times
-/// below the 0.02 mm bench noise (measured: at most 3e-7 m over 24 random plausible sets).
+/// below the 0.02 mm bench noise (measured: at most 3.1e-7 m over 48 random plausible sets).
 pub const CREEP_TIME_CONSTANT_S: f64 = 3e-6;
 
 /// The band leaves creep when tau_b exceeds this multiple of [`CREEP_TIME_CONSTANT_S`].
