@@ -12,16 +12,22 @@ each at its best fit.
 
 from __future__ import annotations
 
-from typing import List, Optional, Sequence
+from typing import List, Mapping, Optional, Sequence
+
+import numpy as np
 
 from jetcore.diagnose.candidates import Candidate
 from jetcore.diagnose.selection import Refit, fit_for_diagnosis
 
-__all__ = ["MAX_NUISANCE", "significant_releases", "combined", "fit_with_releases"]
+__all__ = ["MAX_NUISANCE", "MIMIC_CORRELATION", "significant_releases", "combined", "mimic", "fit_with_releases"]
 
 #: At most this many releases are freed together: three constants a few percent off is what a
 #: bench part's tolerances give; more free constants would let the base mimic any effect.
 MAX_NUISANCE = 3
+
+#: A release *mimics* an effect when their single refits change the prediction alike: the
+#: correlation of the two changes (in units of the noise) is at least this.
+MIMIC_CORRELATION = 0.9
 
 
 def significant_releases(refits: Sequence[Refit], alpha: float, base_aic: float) -> List[Refit]:
@@ -41,13 +47,54 @@ def combined(effect: Optional[Candidate], releases: Sequence[Candidate]) -> Cand
     return Candidate("+".join(c.name for c in parts), "effect", params, description, effect.effect)
 
 
-def fit_with_releases(problem, base_free, parts: Sequence[Refit], candidate: Candidate):
-    """Fit ``candidate`` (a :func:`combined` one) with the base set free, started at the best of
-    ``parts`` (the single refits of its parts) with the other parts at their null values: the
-    model nests each part, so its fit can only improve on the best of them. Returns (fit, start
-    problem)."""
-    best = min(parts, key=lambda r: r.fit.cost)
-    names = {p.name for p in base_free} | set(best.candidate.param_names)
-    start = {p.name: p.null for p in candidate.params} | {n: v for n, v in best.fit.params.items() if n in names}
-    prob = problem.with_values(start)
-    return fit_for_diagnosis(prob, list(base_free) + candidate.free(), fine_only=True), prob
+def mimic(effect: Refit, releases: Sequence[Refit], base_predicted, scale) -> Optional[Refit]:
+    """The release of ``releases`` whose single refit moves the prediction most like ``effect``'s
+    (changes from ``base_predicted`` divided by ``scale``, the noise), if the correlation of the
+    two changes reaches :data:`MIMIC_CORRELATION`; else None.
+
+    Freed together with the releases, such an effect adds little to them (the release already
+    moves the prediction its way), so the effect hypothesis is also fitted with that release
+    fixed: "the effect, and the other releases" against "the releases" is then a fair contest
+    of two models of one size, which the data may leave undecided (docs/diagnosis.md)."""
+    d_effect = (np.asarray(effect.fit.predicted) - base_predicted) / scale
+    best, best_corr = None, MIMIC_CORRELATION
+    for r in releases:
+        d_release = (np.asarray(r.fit.predicted) - base_predicted) / scale
+        norm = np.linalg.norm(d_effect) * np.linalg.norm(d_release)
+        corr = abs(float(d_effect @ d_release)) / norm if norm > 0 else 0.0
+        if corr >= best_corr:
+            best, best_corr = r, corr
+    return best
+
+
+def fit_with_releases(problem, base_free, parts: Sequence[Refit], candidate: Candidate, own: Mapping[str, float],
+                      joint: Optional[Refit] = None):
+    """Fit ``candidate`` (a :func:`combined` one) with the base set free, from two starts; the
+    lower cost counts. Returns (fit, start problem).
+
+    - Near the fits made so far: at ``joint`` (the releases' fit together, when there are
+      several; the candidate nests it) with the effect at its own single refit's size
+      (``parts[0]``), else at the best of ``parts`` (the single refits) with the other parts at
+      their null values (the model nests each part).
+    - At the model's ``own`` values of the base set, the releases at their null values (the
+      model's) and the effect at its single refit's size: the base fit and the refits started
+      from it may have bent the base parameters far along a valley of the cost (the jet's
+      friction constants trade against each other), while a bench part's constants lie near
+      their nominal values.
+    """
+    names = {p.name for p in base_free}
+    nulls = {p.name: p.null for p in candidate.params}
+    effect = {n: v for n, v in parts[0].fit.params.items() if n in parts[0].candidate.param_names} \
+        if not parts[0].candidate.is_release else {}
+    near = joint if joint is not None else min(parts, key=lambda r: r.fit.cost)
+    starts = [nulls | {n: v for n, v in near.fit.params.items() if n in names | set(near.candidate.param_names)}
+              | (effect if joint is not None else {}),
+              nulls | {n: v for n, v in own.items() if n in names} | effect]
+    free = list(base_free) + candidate.free()
+    best = None
+    for start in starts:
+        prob = problem.with_values(start)
+        r = fit_for_diagnosis(prob, free, fine_only=True)
+        if best is None or r.cost < best[0].cost:
+            best = (r, prob)
+    return best

@@ -95,7 +95,8 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
         say(f"  and staged: first on the smooth part of the data ({len(smooth.observed)} observations)")
     base = sel.fit_base(problem, base_free, smooth)
     base_problem = problem.with_values(dict(zip(base.names, base.values)))
-    anchors = sel.anchors(base_problem, base, base_free, problem.initial([p.name for p in base_free]))
+    own = dict(zip([p.name for p in base_free], problem.initial([p.name for p in base_free])))
+    anchors = sel.anchors(base_problem, base, base_free, list(own.values()))
 
     say(f"screening {len(cands)} candidates ({sum(c.is_release for c in cands)} released parameters) "
         "at their trial sizes")
@@ -137,18 +138,35 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
         together = nuisance[0]
         if len(released) > 1:
             c = nz.combined(None, released)
-            r, prob = nz.fit_with_releases(base_problem, base_free, nuisance, c)
+            r, prob = nz.fit_with_releases(base_problem, base_free, nuisance, c, own)
             together = refits[c.name] = sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_base, c.params))
             sel.adjust([r for r in refits.values() if r.against is None])
         on_releases = (together.name, together.chi2, together.n_params)
         effects = [c for c in order if not c.is_release]
         combined = [nz.combined(e, released) for e in effects]
-        done = in_parallel([lambda e=e, c=c: nz.fit_with_releases(base_problem, base_free, [refits[e.name]] + nuisance, c)
+        joint = together if len(released) > 1 else None
+        done = in_parallel([lambda e=e, c=c: nz.fit_with_releases(base_problem, base_free, [refits[e.name]] + nuisance, c,
+                                                                  own, joint)
                             for e, c in zip(effects, combined)], lambda k, n: say(f"refitted {k}/{n}"))
         combos = [sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_releases, e.params))
                   for e, c, (r, prob) in zip(effects, combined, done)]
         sel.adjust(combos)
         refits |= {r.name: r for r in combos}
+        # An effect that a release mimics, fitted with the other releases (with one release, its
+        # single refit is that already): tested against the base, a rival of the releases alone.
+        scale = problem.std if problem.std is not None else np.sqrt(sigma2)
+        swaps = [(e, nz.mimic(refits[e.name], nuisance, base.predicted, scale)) for e in effects] if len(released) > 1 else []
+        swaps = [(e, m) for e, m in swaps if m is not None]
+        if swaps:
+            say(f"refitting {', '.join(e.name for e, _ in swaps)} with the releases that do not mimic it")
+            others = [[n for n in nuisance if n is not m] for _, m in swaps]
+            swapped = [nz.combined(e, [n.candidate for n in rest]) for (e, _), rest in zip(swaps, others)]
+            done = in_parallel([lambda e=e, c=c, rest=rest: nz.fit_with_releases(base_problem, base_free, [refits[e.name]] + rest,
+                                                                                 c, own)
+                                for (e, _), c, rest in zip(swaps, swapped, others)], lambda k, n: None)
+            refits |= {c.name: sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_base, c.params))
+                       for c, (r, prob) in zip(swapped, done)}
+            sel.adjust([r for r in refits.values() if r.against is None])
     verdict = sel.verdict(res, base_chi2, base_aic, list(refits.values()), noise, units, alpha)
     if verdict["ambiguous"]:
         rivals = {e["name"]: refits[e["model"]] for e in verdict["ambiguous"][:2]}
