@@ -64,7 +64,9 @@ def add_effect(model, data, effect: str, *, with_effects: Sequence[str] = (), fr
     before = sel.fit_for_diagnosis(problem, base_free)
     say(f"fitting with {effect}")
     fitted = problem.with_values(dict(zip(before.names, before.values)))
-    after, prob_with = sel.refit_candidate(fitted, base_free, new, screen(fitted, sel.anchors(fitted, before, base_free), new))
+    start = problem.initial([p.name for p in base_free])
+    after, prob_with = sel.refit_candidate(fitted, base_free, new,
+                                           screen(fitted, sel.anchors(fitted, before, base_free, start), new))
     before = sel.restart_base(problem, before, base_free, [after])  # the error must fall by the effect alone
     res_b = residual_analysis(problem, before.predicted, len(base_free), alpha)
     res_a = residual_analysis(prob_with, after.predicted, len(base_free) + len(new.params), alpha)
