@@ -78,7 +78,7 @@ def charts_stage(out_dir: str, show_progress: bool) -> Dict[str, Any]:
         print(f"  {c['pressure_bar']:g} bar: negative slope over {zones} ms; linear from {lin}; "
               f"chart in {c['seconds'] * 1e3:.1f} ms")
     path = os.path.join(out_dir, "gas_charts.png")
-    chart_figure(charts, path, title="Injected-mass charts at 8, 9, 10 bar (shaded: negative slope)")
+    chart_figure(charts, path, title="Injected-mass charts at 8, 9, 10 bar (bold and strips: negative slope)")
     _progress(f"wrote {path}", show_progress)
 
     _progress("gas injector: needle lift and current of a 2 ms and a 5 ms pulse at 9 bar", show_progress)

@@ -48,6 +48,17 @@ def _cmd_ball(a: argparse.Namespace) -> int:
                      f"{o['n_events']} events, {o['n_rhs']} right-hand-side evaluations")
         return "\n".join(lines)
 
+    def draw(path: str) -> None:
+        import numpy as np
+
+        from jetcore.viz.charts import ball_figure
+
+        t_end = 1.2 * float(exact["rest_time"])  # the figure's own run, sampled densely (dense output)
+        dense = bouncing_ball(a.height_m, a.restitution, a.gravity, t_end=t_end, integrator=a.integrator,
+                              rtol=a.rtol, dt=a.dt, sample_times=np.linspace(0.0, t_end, 2000))
+        ball_figure(dense, exact, path, title=f"Bouncing ball, e = {a.restitution:g}: rest at t1 (1+e)/(1-e)")
+
+    write_plot(a, out, draw)
     emit(out, a.json, text)
     return EXIT_OK
 
@@ -70,6 +81,7 @@ def add_ball(sub) -> None:
     p.add_argument("--rtol", type=finite_float, default=1e-8, help="relative tolerance of dopri5 (default 1e-8)")
     p.add_argument("--dt", type=finite_float, default=1e-3, help="fixed step of rk4/euler [s] (default 1e-3)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", metavar="FILE.png", default=None, help="write the height over time (dense output)")
     p.set_defaults(func=_cmd_ball)
 
 
@@ -114,7 +126,7 @@ def _cmd_chart(a: argparse.Namespace) -> int:
         from jetcore.viz.charts import chart_figure
 
         chart_figure([out], path, title=f"Injected-mass chart at {a.pressure_bar:g} bar, {a.integrator} "
-                                        "(shaded: negative slope; dotted: linear from)")
+                                        "(bold and strips: negative slope; dotted: linear from)")
 
     write_plot(a, out, draw)
     emit(out, a.json, chart_text)

@@ -34,6 +34,8 @@ class Improvement:
     metrics_after: list
     diagnosis_before: dict
     diagnosis_after: dict
+    #: The problem ``before`` was fitted on (``problem`` is the one with the effect).
+    problem_before: object = None
 
     def to_dict(self) -> dict:
         def clean(res):
@@ -81,6 +83,6 @@ def add_effect(model, data, effect: str, *, with_effects: Sequence[str] = (), fr
     model_before = problem.model_with(before.names, before.values)
     model_after = prob_with.model_with(after.names, after.values)
     return Improvement(effect, before, after, model_before, model_after, prob_with, regions(before.predicted),
-                       regions(after.predicted), res_b, res_a)
+                       regions(after.predicted), res_b, res_a, problem_before=problem)
 
 

@@ -306,13 +306,16 @@ def calibrate_model(
     custom_values = {n: v for n, v in result.params.items() if n in problem.custom_values}
     n_free = len(free)
     before = comparison(model, data, problem, result.initial_predicted, 0, zone_boundary_ms, time_windows_ms)
-    after = comparison(fitted, data, problem, result.predicted, n_free, zone_boundary_ms, time_windows_ms)
+    at_fit = dict(zip(names, result.values))
+    after = comparison(fitted, data, problem.with_values(at_fit), result.predicted, n_free, zone_boundary_ms,
+                       time_windows_ms)
     validation = validation_before = None
     if validate is not None:
         vproblem = kind.problem(model, validate, **problem_options)
         both = vproblem.predict(names, np.vstack([result.initial_values, result.values]))
         validation_before = comparison(model, validate, vproblem, both[0], 0, zone_boundary_ms, time_windows_ms)
-        validation = comparison(fitted, validate, vproblem, both[1], 0, zone_boundary_ms, time_windows_ms)
+        validation = comparison(fitted, validate, vproblem.with_values(at_fit), both[1], 0, zone_boundary_ms,
+                                time_windows_ms)
     return CalibrationReport(model=model, fitted_model=fitted, free=free, result=result, before=before,
                              after=after, validation=validation, validation_before=validation_before,
                              custom_values=custom_values)

@@ -54,6 +54,9 @@ class Comparison:
     by_quantity: dict
     regions: list
     n_params: int = 0
+    #: The prediction problem whose ``predict_at()`` gives ``frame["predicted"]`` (figures draw the
+    #: model on a dense grid through it); None when unknown.
+    problem: Any = None
 
     def to_dict(self) -> dict:
         """JSON-ready: ``source``, ``model`` (its name), ``n_params``, ``metrics``,
@@ -86,7 +89,8 @@ def compare(model, data: Measurements, *, n_params: int = 0, zone_boundary_ms: O
 
 def comparison(model, data, problem, predicted, n_params: int = 0, zone_boundary_ms: Optional[float] = None,
                time_windows_ms=None) -> Comparison:
-    """A :class:`Comparison` of predictions already made by ``problem`` (a fit's, say)."""
+    """A :class:`Comparison` of predictions already made by ``problem`` (at its own values: a
+    fit's problem with the fitted values set, say)."""
     kind = registry.kind_of(model)
     frame = data.frame.iloc[problem.rows].reset_index(drop=True)
     predicted = np.asarray(predicted, dtype=float)
@@ -121,7 +125,7 @@ def comparison(model, data, problem, predicted, n_params: int = 0, zone_boundary
     else:
         overall = {"unit": regions[0]["unit"], **_strip(regions[0])}
     return Comparison(model=model, data=data, frame=frame, metrics=overall, by_quantity=by_quantity,
-                      regions=regions, n_params=n_params)
+                      regions=regions, n_params=n_params, problem=problem)
 
 
 def _strip(row: dict) -> dict:

@@ -72,6 +72,8 @@ class Problem(FitProblem, Protocol):
 
     def with_model(self, model) -> "Problem": ...
 
+    def with_data(self, data) -> "Problem": ...
+
     def model_with(self, names: Sequence[str], values: Sequence[float]): ...
 
     def predict_at(self, names: Sequence[str] = (), values: Sequence[float] = ()) -> np.ndarray: ...
@@ -182,11 +184,21 @@ class ModelProblem:
         """The first error message of the last :meth:`predict` call, if any row failed."""
         return next((e for e in self.last_errors if e), None)
 
-    def with_model(self, model) -> "ModelProblem":
-        """The same data and settings with another model (user-defined values kept)."""
-        p = type(self)(model, self.data, custom=self.custom, integrator=self.integrator, rtol=self.rtol,
+    def _like(self, model, data) -> "ModelProblem":
+        """A problem of ``model`` on ``data`` with these settings and user-defined values."""
+        p = type(self)(model, data, custom=self.custom, integrator=self.integrator, rtol=self.rtol,
                        parallel=self.parallel, **self.options)
         p.custom_values.update(self.custom_values)
+        return p
+
+    def with_data(self, data) -> "ModelProblem":
+        """The same model and settings on other measurements of the model (e.g. a dense grid of
+        conditions and times, to draw the model between the measured points)."""
+        return self._like(self.model, data)
+
+    def with_model(self, model) -> "ModelProblem":
+        """The same data and settings with another model (user-defined values kept)."""
+        p = self._like(model, self.data)
         if self._std_estimate is not None:
             p.std, p._std_estimate = self._std_estimate, self._std_estimate
         return p
@@ -201,9 +213,7 @@ class ModelProblem:
     def restricted(self, experiments: Sequence[str]) -> "ModelProblem":
         """The same problem on some of its experiments only (an estimated std kept: it is one
         per quantity)."""
-        p = type(self)(self.model, self.data.subset(experiments=experiments), custom=self.custom,
-                       integrator=self.integrator, rtol=self.rtol, parallel=self.parallel, **self.options)
-        p.custom_values.update(self.custom_values)
+        p = self.with_data(self.data.subset(experiments=experiments))
         if self._std_estimate is not None:
             by_quantity = dict(zip(self.quantity, self._std_estimate))
             p.std = p._std_estimate = np.array([by_quantity[q] for q in p.quantity], dtype=float)

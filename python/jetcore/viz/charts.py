@@ -17,20 +17,26 @@ __all__ = ["shade_zones", "chart_figure", "gas_pulse_figure", "jet_shot_figure",
 Zones = Sequence[Tuple[float, float]]
 
 
-def shade_zones(ax, zones_ms: Zones, color: str = "tab:red", label: Optional[str] = None, alpha: float = 0.15) -> None:
-    """Shade the spans ``[(start, end), ...]`` (the chart's negative-slope zones) on ``ax``."""
+def shade_zones(ax, zones_ms: Zones, color: str = "tab:red", label: Optional[str] = None, alpha: float = 0.15,
+                strip: Optional[Tuple[float, float]] = None) -> None:
+    """Shade the spans ``[(start, end), ...]`` (the chart's negative-slope zones) on ``ax``: over
+    the full height, or within ``strip`` = (bottom, top) in axes fractions."""
+    lo, hi = strip if strip is not None else (0.0, 1.0)
     for k, (a, b) in enumerate(zones_ms):
-        ax.axvspan(a, b, color=color, alpha=alpha, lw=0, label=label if k == 0 else None)
+        ax.axvspan(a, b, ymin=lo, ymax=hi, color=color, alpha=alpha, lw=0, label=label if k == 0 else None)
 
 
 def chart_figure(charts: Iterable[Mapping], path: Optional[str] = None, title: Optional[str] = None) -> Figure:
-    """Injected mass vs pulse length, one curve per chart, its non-monotonic zones shaded in the
-    curve's colour and the falling segments drawn bold.
+    """Injected mass vs pulse length, one curve per chart, the falling segments drawn bold and
+    each chart's non-monotonic zones shaded in the curve's colour within its own strip along the
+    bottom of the axes (so the zones of several charts do not overlap).
 
     Each chart is a mapping with ``pressure_bar``, ``injection_time_ms``, ``injected_mass_mg``
     and optionally ``non_monotonic_zones_ms`` and ``linear_from_ms``.
     """
     fig, (ax,) = new_figure(1, height_per_row=4.5)
+    charts = list(charts)
+    strip = min(0.06, 0.24 / max(len(charts), 1))
     for k, c in enumerate(charts):
         color = f"C{k}"
         t = np.asarray(c["injection_time_ms"], dtype=float)
@@ -40,15 +46,21 @@ def chart_figure(charts: Iterable[Mapping], path: Optional[str] = None, title: O
         for i in falling:  # the negative-slope segments themselves
             ax.plot(t[i:i + 2], m[i:i + 2], "-", color=color, lw=3.5, solid_capstyle="butt")
         zones = c.get("non_monotonic_zones_ms") or []
-        shade_zones(ax, zones, color=color, label=f"{c['pressure_bar']:g} bar: slope < 0" if zones else None)
+        shade_zones(ax, zones, color=color, alpha=0.45, strip=(k * strip, (k + 1) * strip),
+                    label=f"{c['pressure_bar']:g} bar: slope < 0" if zones else None)
         lin = c.get("linear_from_ms")
         if lin is not None:
             ax.axvline(lin, color=color, ls=":", lw=1)
+    if charts:  # room below the curves for the strips
+        lowest = min(float(np.min(c["injected_mass_mg"])) for c in charts)
+        top, band = ax.get_ylim()[1], strip * len(charts) + 0.02
+        ax.set_ylim((lowest - band * top) / (1.0 - band), top)
+        ax.set_yticks([t for t in ax.get_yticks() if lowest - 1e-9 <= t <= top])
     ax.set_xlabel("injection time [ms]")
     ax.set_ylabel("injected mass [mg]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left")
-    ax.set_title(title or "Injected-mass chart (shaded: negative slope; dotted: linear from)")
+    ax.set_title(title or "Injected-mass chart (bold and strips: negative slope; dotted: linear from)", fontsize=10)
     fig.tight_layout()
     save(fig, path)
     return fig
@@ -132,7 +144,7 @@ def ball_figure(run, exact: Mapping, path: Optional[str] = None, title: Optional
     else:
         ax.plot(run.t, run.x, lw=1, label="height")
     ax.plot(exact["impact_times"], np.zeros_like(exact["impact_times"]), "rx", label="exact impact times")
-    ax.set_xlabel("t [s]")
+    ax.set_xlabel("time [s]")
     ax.set_ylabel("height [m]")
     ax.set_title(title or "Bouncing ball: rest at t1 (1+e)/(1-e)")
     ax.legend()
