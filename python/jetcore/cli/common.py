@@ -18,10 +18,11 @@ import time
 from typing import Callable, Optional
 
 from jetcore.arguments import INTEGRATORS
+from jetcore.fit.text import fmt, metrics_line, region_lines  # noqa: F401 (the commands' number and metric lines)
 
 __all__ = ["EXIT_OK", "EXIT_FAILURE", "EXIT_USAGE", "EXIT_INTERRUPTED", "Parser", "emit", "say", "wrote",
            "plot_path", "write_plot", "load_model", "save_model", "fmt", "metrics_line", "region_lines", "FitProgress",
-           "positive_int", "finite_float", "names_list", "INTEGRATOR_NAMES"]
+           "positive_int", "finite_float", "names_list", "INTEGRATOR_NAMES", "progress_for"]
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 #: The integrators every model accepts (from the core).
@@ -107,31 +108,6 @@ def save_model(model, path: str, quiet: bool = False) -> None:
     wrote(path, quiet)
 
 
-def fmt(x, digits: int = 4) -> str:
-    """A number in ``digits`` significant digits ('-' for None, 'inf' / 'nan')."""
-    if x is None:
-        return "-"
-    if isinstance(x, float) and not math.isfinite(x):
-        return "inf" if x > 0 else "nan"
-    return f"{x:.{digits}g}"
-
-
-def metrics_line(m: Optional[dict]) -> str:
-    if m is None:
-        return "-"
-    unit = m.get("unit", "")
-    return (f"RMS {fmt(m['rms'])} {unit}, mean |err| {fmt(m['mae'])} {unit}, max {fmt(m['max_abs'])} {unit}, "
-            f"R^2 {fmt(m['r2'], 5)}, chi2/dof {fmt(m['chi2_per_dof'])} (n = {m['n']})")
-
-
-def region_lines(regions: list) -> list:
-    lines = [f"  {'region':<70} {'n':>5} {'RMS':>9} {'mean|err|':>9} {'max':>9} {'R^2':>8} {'chi2/dof':>8}"]
-    for r in regions:
-        lines.append(f"  {r['label'][:70]:<70} {r['n']:>5} {fmt(r['rms']):>9} {fmt(r['mae']):>9} "
-                     f"{fmt(r['max_abs']):>9} {fmt(r['r2'], 5):>8} {fmt(r['chi2_per_dof']):>8}")
-    return lines
-
-
 class FitProgress:
     """'fit: call N  cost C  best B  T s' on stderr, at most every 0.5 s (and the first call)."""
 
@@ -173,3 +149,18 @@ def finite_float(text: str) -> float:
 def names_list(text: Optional[str]) -> list:
     """'a,b, c' -> ['a', 'b', 'c'] (None or empty -> [])."""
     return [n.strip() for n in text.split(",") if n.strip()] if text else []
+
+
+def progress_for(a, kind: str, desc: str, plain: Optional[Callable] = None):
+    """A long command's progress (:mod:`jetcore.progress`): None with ``--quiet``; a tqdm bar on
+    stderr when stderr is a terminal; else plain lines (``plain()``; default :class:`FitProgress`
+    for a fit, one line per stage otherwise). Close it with :func:`jetcore.progress.close`."""
+    if getattr(a, "quiet", False):
+        return None
+    if sys.stderr.isatty():
+        from jetcore.progress import make
+
+        return make(kind, desc, notebook=False)
+    if plain is not None:
+        return plain()
+    return FitProgress() if kind == "fit" else (lambda s: say(f"  {s}"))

@@ -14,8 +14,10 @@ import argparse
 import math
 import sys
 
-from jetcore.cli.common import (EXIT_INTERRUPTED, EXIT_OK, FitProgress, emit, fmt, load_model, metrics_line,
-                                positive_int, region_lines, save_model, write_plot)
+from jetcore.cli.common import (EXIT_INTERRUPTED, EXIT_OK, FitProgress, emit, load_model, positive_int, progress_for,
+                                save_model, write_plot)
+from jetcore.fit.text import calibration_text, comparison_text
+from jetcore.progress import close
 
 __all__ = ["add_compare", "add_fit", "add_data_arguments"]
 
@@ -51,13 +53,7 @@ def _cmd_compare(a: argparse.Namespace) -> int:
     out["params_source"] = a.params or "paper set"
     write_plot(a, out, comparison.plot)
 
-    def text(o: dict) -> str:
-        lines = [f"{o['source']}: {o['model']}, {o['metrics']['n']} points; model: {o['params_source']}",
-                 f"overall: {metrics_line(o['metrics'])}"]
-        lines += region_lines(o["regions"])
-        return "\n".join(lines)
-
-    emit(out, a.json, text)
+    emit(out, a.json, comparison_text)
     return EXIT_OK
 
 
@@ -96,42 +92,19 @@ def _cmd_fit(a: argparse.Namespace) -> int:
     validate = load(a.validate) if a.validate else None
     if validate is not None and validate.model != data.model:
         raise ValueError(f"{a.validate} holds {validate.model} data, {a.data} holds {data.model} data")
-    progress = None if a.quiet else FitProgress()
+    progress = progress_for(a, "fit", "fit", plain=FitProgress)
     kw = {} if a.spread == "default" else {"start_spread": a.spread}
-    report = calibrate_model(model, data, a.free, validate=validate, method=a.method, starts=a.starts, seed=a.seed,
-                             max_calls=a.max_calls, progress=progress, **kw)
+    try:
+        report = calibrate_model(model, data, a.free, validate=validate, method=a.method, starts=a.starts,
+                                 seed=a.seed, max_calls=a.max_calls, progress=progress, **kw)
+    finally:
+        close(progress)
     if a.out:
         save_model(report.fitted_model, a.out, a.quiet)
     out = report.to_dict()
     write_plot(a, out, report.plot)
 
-    def text(o: dict) -> str:
-        lines = [f"fit of {len(o['params'])} parameters to {o['source']} ({o['n_obs']} points), {o['method']}, "
-                 f"{o['n_model_calls']} model calls, {o['seconds']:.2f} s: {o['message']}",
-                 f"  {'parameter':<28} {'value':>12} {'stderr':>10} {'unit':<8} {'initial':>12}"]
-        for name, value in o["params"].items():
-            se = o["stderr"][name]
-            lines.append(f"  {name:<28} {fmt(value, 6):>12} {fmt(se if se is not None else math.inf, 2):>10} "
-                         f"{o['units'].get(name, ''):<8} {fmt(o['initial'][name], 6):>12}")
-        for name, why in o["unidentifiable"].items():
-            lines.append(f"  not identified by these data: {name} ({why})")
-        names, matrix = o["correlation"]["names"], o["correlation"]["matrix"]
-        strong = [(names[i], names[j], matrix[i][j]) for i in range(len(names)) for j in range(i + 1, len(names))
-                  if matrix[i][j] is not None and abs(matrix[i][j]) >= 0.9]
-        for n1, n2, c in strong:
-            lines.append(f"  strongly correlated: {n1} ~ {n2} ({c:+.3f})")
-        lines.append(f"before: {metrics_line(o['metrics_before'])}")
-        lines.append(f"after:  {metrics_line(o['metrics_after'])}")
-        if o["validation"] is not None:
-            lines.append(f"validation on {o['validation_source']}:")
-            lines.append(f"  before: {metrics_line(o['validation_before'])}")
-            lines.append(f"  after:  {metrics_line(o['validation'])}")
-            lines += region_lines(o["validation_regions"])
-        if a.out:
-            lines.append(f"fitted model written to {a.out}")
-        return "\n".join(lines)
-
-    emit(out, a.json, text)
+    emit(out, a.json, lambda o: calibration_text(o, a.out))
     if report.interrupted:
         sys.stderr.write("jetcore: interrupted: reported the best point so far\n")
         return EXIT_INTERRUPTED

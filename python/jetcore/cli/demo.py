@@ -19,6 +19,7 @@ import numpy as np
 
 from jetcore.cli.common import EXIT_OK
 from jetcore.cli.models import JET_ROWS, run_jet
+from jetcore.progress import close
 
 __all__ = ["add_demo", "run", "ball_stage", "charts_stage", "jet_stage", "diagnosis_stage"]
 
@@ -32,6 +33,17 @@ def _progress(msg: str, show: bool) -> None:
     if show:
         sys.stderr.write(f"[jetcore demo] {msg}\n")
         sys.stderr.flush()
+
+
+def _stages(show: bool, desc: str):
+    """A diagnosis's progress: a bar when stderr is a terminal, else '[jetcore demo]' lines."""
+    if not show:
+        return None
+    if sys.stderr.isatty():
+        from jetcore.progress import make
+
+        return make("stages", desc, notebook=False)
+    return lambda s: _progress(s, True)
 
 
 def ball_stage(out_dir: str, show_progress: bool) -> None:
@@ -120,17 +132,19 @@ def diagnosis_stage(out_dir: str, show_progress: bool, dataset: str = "gas_eddy_
     the candidate effects, add the winner and watch the error fall."""
     from jetcore.data.bundled import BUNDLED, bundled
     from jetcore.diagnose import add_effect, diagnose
-    from jetcore.diagnose.text import diagnosis_text
+    from jetcore.diagnose.text import diagnosis_text, improvement_text
     from jetcore.models import registry
     from jetcore.viz.fits import diagnosis_figure, improvement_figure
 
     data = bundled(dataset)
     model = registry.kind(data.model).default_model()
-    say = (lambda s: _progress(s, True)) if show_progress else None
     _progress(f"diagnosis of the bundled dataset {dataset!r} ({len(data)} rows, "
               f"{len(data.experiments())} injections at 8/9/10 bar, std 0.05 mg)", show_progress)
-    d = diagnose(model, data, progress=say)
-    b = d.baseline
+    say = _stages(show_progress, "diagnose")
+    try:
+        d = diagnose(model, data, progress=say)
+    finally:
+        close(say)
     print(f"\nDiagnosis of {dataset}: the paper's model fitted to the chart")
     print(textwrap.indent(diagnosis_text(d.to_dict(), top=4), "  "))
     path = os.path.join(out_dir, "diagnosis_base_fit.png")
@@ -138,12 +152,14 @@ def diagnosis_stage(out_dir: str, show_progress: bool, dataset: str = "gas_eddy_
     _progress(f"wrote {path}", show_progress)
     winner = d.verdict["missing_effect"]
     if winner:
-        imp = add_effect(model, data, winner, progress=say)
-        a = imp.diagnosis_after
-        print(f"\nAdding {winner}: chi2/dof {b['chi2_per_dof']:.2f} -> {a['chi2_per_dof']:.2f}, "
-              f"RMS {b['rms']:.3f} -> {a['rms']:.3f} mg; truth of this dataset: {BUNDLED[dataset][1]}")
-        for mb, ma in list(zip(imp.metrics_before, imp.metrics_after))[:6]:
-            print(f"    {mb['label']:<58} RMS {mb['rms']:.3f} -> {ma['rms']:.3f}")
+        say = _stages(show_progress, "improve")
+        try:  # "before" is the diagnosis's base fit: one quantity, one number
+            imp = add_effect(model, data, winner, progress=say, base_fit=d.base_fit)
+        finally:
+            close(say)
+        truth = ", ".join(f"{k} = {v:g} {imp.units.get(k, '')}".rstrip() for k, v in BUNDLED[dataset][1].items())
+        print(f"\nAdding {winner} (the truth of this dataset: {truth})")
+        print(textwrap.indent(improvement_text(imp.to_dict()), "  "))
         path = os.path.join(out_dir, "diagnosis_error_falls.png")
         improvement_figure(imp, path)
         _progress(f"wrote {path}", show_progress)

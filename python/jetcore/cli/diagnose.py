@@ -4,10 +4,10 @@ add it and watch the error fall."""
 from __future__ import annotations
 
 import argparse
-import sys
 
-from jetcore.cli.common import EXIT_OK, emit, fmt, names_list, save_model, write_plot
+from jetcore.cli.common import EXIT_OK, emit, names_list, progress_for, save_model, write_plot
 from jetcore.cli.data import add_data_arguments, load_data_and_model
+from jetcore.progress import close
 
 __all__ = ["add_diagnose", "add_improve"]
 
@@ -27,8 +27,7 @@ def _setup(a):
     data, kind, model = load_data_and_model(a)
     custom = load_custom(a.custom, data.model) if a.custom else []
     free = [parse_free(s, model, custom) for s in a.free] if a.free else None
-    say = None if a.quiet else (lambda s: sys.stderr.write(f"  {s}\n"))
-    return data, model, custom, free, say
+    return data, model, custom, free, progress_for(a, "stages", a.command)
 
 
 def _cmd_diagnose(a) -> int:
@@ -36,8 +35,11 @@ def _cmd_diagnose(a) -> int:
     from jetcore.diagnose.text import diagnosis_text
 
     data, model, custom, free, say = _setup(a)
-    d = diagnose(model, data, with_effects=names_list(a.with_effects), candidates=names_list(a.candidates) or None,
-                 free=free, custom=custom, top=a.top, progress=say)
+    try:
+        d = diagnose(model, data, with_effects=names_list(a.with_effects), candidates=names_list(a.candidates) or None,
+                     free=free, custom=custom, top=a.top, progress=say)
+    finally:
+        close(say)
     out = d.to_dict()
 
     def draw(path: str) -> None:
@@ -53,9 +55,14 @@ def _cmd_diagnose(a) -> int:
 
 def _cmd_improve(a) -> int:
     from jetcore.diagnose import add_effect
+    from jetcore.diagnose.text import improvement_text
 
     data, model, custom, free, say = _setup(a)
-    imp = add_effect(model, data, a.add, with_effects=names_list(a.with_effects), free=free, custom=custom, progress=say)
+    try:
+        imp = add_effect(model, data, a.add, with_effects=names_list(a.with_effects), free=free, custom=custom,
+                         progress=say)
+    finally:
+        close(say)
     if a.out:
         save_model(imp.model_after, a.out, a.quiet)
     out = imp.to_dict()
@@ -67,18 +74,7 @@ def _cmd_improve(a) -> int:
 
     write_plot(a, out, draw)
 
-    def text(o: dict) -> str:
-        b, f = o["before"], o["after"]
-        lines = [f"adding {o['effect']}: " + ", ".join(f"{k} = {v:.4g} +- {o['stderr'][k]:.2g}"
-                                                     for k, v in o["params"].items() if k in o["stderr"]),
-                 f"  chi2/dof {fmt(b['chi2_per_dof'], 3)} -> {fmt(f['chi2_per_dof'], 3)}, RMS {b['rms']:.4g} -> {f['rms']:.4g}",
-                 "  per region (RMS before -> after):"]
-        for mb, ma in zip(o["metrics_before"], o["metrics_after"]):
-            lines.append(f"    {mb['label']:<60} {mb['rms']:.4g} -> {ma['rms']:.4g}")
-        lines.append("  consistent with noise after: " + ("yes" if f["adequate"] else "no"))
-        return "\n".join(lines)
-
-    emit(out, a.json, text)
+    emit(out, a.json, improvement_text)
     return EXIT_OK
 
 

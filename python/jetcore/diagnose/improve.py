@@ -9,6 +9,7 @@ from typing import Callable, Optional, Sequence
 from jetcore._json import json_safe
 from jetcore.diagnose import selection as sel
 from jetcore.diagnose.candidates import candidates
+from jetcore.diagnose.fitinfo import fit_info
 from jetcore.diagnose.noise import estimate_noise, with_std
 from jetcore.diagnose.regions import region_dicts, residual_analysis
 from jetcore.diagnose.screen import screen
@@ -16,6 +17,8 @@ from jetcore.diagnose.statistics import ALPHA
 from jetcore.fit.compare import check_data
 from jetcore.fit.engine import FitResult
 from jetcore.fit.metrics import breakdown
+from jetcore.models import registry
+from jetcore.progress import with_progress
 
 __all__ = ["Improvement", "add_effect"]
 
@@ -41,17 +44,48 @@ class Improvement:
         def clean(res):
             return {k: v for k, v in res.items() if k not in ("regions", "normalized_residuals")} | {
                 "regions": region_dicts(res["regions"])}
+        info = fit_info(self.after, None, self.problem)
         return json_safe({"effect": self.effect, "params": self.after.params, "stderr": self.after.stderrs,
-                "before": clean(self.diagnosis_before), "after": clean(self.diagnosis_after),
-                "metrics_before": self.metrics_before, "metrics_after": self.metrics_after})
+                "units": self.units, "unidentifiable": info["unidentifiable"], "correlation": info["correlation"],
+                "rms_unit": info["rms_unit"], "before": clean(self.diagnosis_before),
+                "after": clean(self.diagnosis_after), "metrics_before": self.metrics_before,
+                "metrics_after": self.metrics_after})
+
+    @property
+    def units(self) -> dict:
+        """The unit of each fitted parameter (the model's parameter table, the effect catalogue)."""
+        known = registry.kind_of(self.model_after).known_free(self.problem.custom)
+        return {n: known[n].unit if n in known else "" for n in self.after.names}
+
+    # The reader's views (jetcore.report): text, notebook HTML, DataFrames.
+    def summary(self) -> str:
+        from jetcore.diagnose.text import improvement_text
+
+        return improvement_text(self.to_dict())
+
+    def _repr_html_(self) -> str:
+        from jetcore.report.views import html_view
+
+        return html_view(self)
+
+    def to_frame(self, table: str = "regions"):
+        """A DataFrame: ``"regions"`` (before / after per region) or ``"parameters"``."""
+        from jetcore.report.frames import to_frame
+
+        return to_frame(self, table)
 
 
+@with_progress("stages", "improve")
 def add_effect(model, data, effect: str, *, with_effects: Sequence[str] = (), free=None, custom: Sequence = (),
                alpha: float = ALPHA, progress: Optional[Callable[[str], None]] = None,
-               problem_kw: Optional[dict] = None) -> Improvement:
+               problem_kw: Optional[dict] = None, base_fit: Optional[FitResult] = None) -> Improvement:
     """Fit the model without and with ``effect`` (both with ``with_effects``) and compare them
     region by region. ``effect`` is an effect's name, or ``release:PARAM`` to free one of the
-    model's fixed parameters (what a diagnosis reports as a parameter change)."""
+    model's fixed parameters (what a diagnosis reports as a parameter change). ``base_fit``: the
+    fit without the effect already made (a diagnosis's ``base_fit`` of the same model, data and
+    free set), so that "before" is the number the diagnosis reported; default: fitted here.
+    ``progress``: a callable of a message, True (a bar on stderr, :mod:`jetcore.progress`) or
+    None / False (silent)."""
     kind = check_data(model, data)
     say = progress or (lambda s: None)
     free = list(kind.default_free() if free is None else free)
@@ -62,8 +96,11 @@ def add_effect(model, data, effect: str, *, with_effects: Sequence[str] = (), fr
                         free_names=[p.name for p in base_free])
     problem = kind.problem(model, data, custom=custom, **(problem_kw or {}))
     problem = sel.start_effects_in_model(with_std(problem, estimate_noise(problem)), free, with_list)
-    say(f"fitting without {effect}")
-    before = sel.fit_for_diagnosis(problem, base_free)
+    if base_fit is not None and list(base_fit.names) == [p.name for p in base_free]:
+        before = base_fit
+    else:
+        say(f"fitting without {effect}")
+        before = sel.fit_for_diagnosis(problem, base_free)
     say(f"fitting with {effect}")
     fitted = problem.with_values(dict(zip(before.names, before.values)))
     start = problem.initial([p.name for p in base_free])

@@ -15,6 +15,7 @@ from jetcore.diagnose import nuisance as nz
 from jetcore.diagnose import selection as sel
 from jetcore.diagnose.candidates import candidates as list_candidates
 from jetcore.diagnose.discriminate import discriminating_experiment
+from jetcore.diagnose.fitinfo import fit_info
 from jetcore.diagnose.noise import estimate_noise, with_std
 from jetcore.diagnose.regions import region_dicts, residual_analysis
 from jetcore.diagnose.screen import ScoreResult, score_test, screen_all
@@ -23,6 +24,7 @@ from jetcore.fit.compare import check_data
 from jetcore.fit.engine import FitResult
 from jetcore.fit.staged import best_of, smooth_part, staged_fit
 from jetcore.fit.parameters import Parameter
+from jetcore.progress import with_progress
 
 __all__ = ["Diagnosis", "diagnose"]
 
@@ -44,10 +46,31 @@ class Diagnosis:
     residuals: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        """The JSON contract of ``jetcore diagnose --json``: baseline, ranking, verdict."""
-        return json_safe({"baseline": self.baseline, "ranking": self.ranking, "verdict": self.verdict})
+        """The JSON contract of ``jetcore diagnose --json``: baseline (with the base fit's
+        ``stderr``, ``unidentifiable``, ``correlation``, ``rms_unit``: :mod:`.fitinfo`), ranking,
+        verdict."""
+        baseline = self.baseline | fit_info(self.base_fit, self.base_free, self.problem)
+        return json_safe({"baseline": baseline, "ranking": self.ranking, "verdict": self.verdict})
+
+    # The reader's views (jetcore.report): text, notebook HTML, DataFrames.
+    def summary(self) -> str:
+        from jetcore.diagnose.text import diagnosis_text
+
+        return diagnosis_text(self.to_dict())
+
+    def _repr_html_(self) -> str:
+        from jetcore.report.views import html_view
+
+        return html_view(self)
+
+    def to_frame(self, table: str = "ranking"):
+        """A DataFrame: ``"ranking"``, ``"regions"`` or ``"parameters"`` (jetcore.report.frames)."""
+        from jetcore.report.frames import to_frame
+
+        return to_frame(self, table)
 
 
+@with_progress("stages", "diagnose")
 def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optional[Sequence[str]] = None,
              free: Optional[Sequence[Parameter]] = None, custom: Sequence = (), releases: bool = True,
              alpha: float = ALPHA, progress: Optional[Callable[[str], None]] = None,

@@ -26,8 +26,9 @@ from jetcore.fit.engine import FitResult, fit
 from jetcore.fit.parameters import Parameter
 from jetcore.fit.staged import smooth_part, staged_fit
 from jetcore.models import registry
+from jetcore.progress import with_progress
 
-__all__ = ["CalibrationReport", "calibrate_model", "free_parameters", "parse_free",
+__all__ = ["CalibrationReport", "calibrate_model", "free_parameters", "parse_free", "identifiability",
            "STRONG_CORRELATION", "LOOSE_RELATIVE_STDERR"]
 
 #: A correlation beyond this (in absolute value) flags a pair the data hardly tell apart.
@@ -86,6 +87,32 @@ def free_parameters(model, free=None, custom: Sequence = ()) -> list:
     return out
 
 
+def identifiability(result: FitResult, free: Optional[Sequence[Parameter]] = None) -> dict:
+    """The parameters of a fit the data cannot identify, name -> reason: a near-singular
+    direction of the Jacobian (:func:`jetcore.fit.engine.uncertainty`), a standard error at least
+    as wide as the parameter's bounds (when ``free`` gives them), a relative standard error above
+    :data:`LOOSE_RELATIVE_STDERR`, or a correlation beyond :data:`STRONG_CORRELATION` with
+    another free parameter."""
+    r = result
+    bounds = {p.name: (p.lower, p.upper) for p in (free or ())}
+    out = {n: "near-singular direction of the Jacobian" for n in r.unidentifiable}
+    for i, (name, s, v) in enumerate(zip(r.names, r.stderr, r.values)):
+        if name in out or not np.isfinite(s):
+            continue
+        lo, hi = bounds.get(name, (-math.inf, math.inf))
+        if s >= hi - lo:
+            out[name] = "standard error exceeds the width of its bounds"
+        elif s > LOOSE_RELATIVE_STDERR * abs(v):
+            out[name] = f"relative standard error {s / abs(v) if v else math.inf:.2g} > {LOOSE_RELATIVE_STDERR:g}"
+        else:
+            partners = [(r.names[j], c) for j, c in enumerate(r.correlation[i])
+                        if j != i and np.isfinite(c) and abs(c) > STRONG_CORRELATION]
+            if partners:
+                other, c = max(partners, key=lambda t: abs(t[1]))
+                out[name] = f"correlation {c:+.3f} with {other}"
+    return out
+
+
 @dataclass
 class CalibrationReport:
     """A fit and its evaluation.
@@ -133,26 +160,8 @@ class CalibrationReport:
 
     @property
     def unidentifiable(self) -> dict:
-        """Parameters the data cannot identify, with the reason: a near-singular direction of the
-        Jacobian (:func:`jetcore.fit.engine.uncertainty`), a standard error at least as wide as
-        the parameter's bounds, a relative standard error above :data:`LOOSE_RELATIVE_STDERR`,
-        or a correlation beyond :data:`STRONG_CORRELATION` with another free parameter."""
-        r = self.result
-        out = {n: "near-singular direction of the Jacobian" for n in r.unidentifiable}
-        for i, (p, s, v) in enumerate(zip(self.free, r.stderr, r.values)):
-            if p.name in out or not np.isfinite(s):
-                continue
-            if s >= p.upper - p.lower:
-                out[p.name] = "standard error exceeds the width of its bounds"
-            elif s > LOOSE_RELATIVE_STDERR * abs(v):
-                out[p.name] = f"relative standard error {s / abs(v) if v else math.inf:.2g} > {LOOSE_RELATIVE_STDERR:g}"
-            else:
-                partners = [(r.names[j], c) for j, c in enumerate(r.correlation[i])
-                            if j != i and np.isfinite(c) and abs(c) > STRONG_CORRELATION]
-                if partners:
-                    other, c = max(partners, key=lambda t: abs(t[1]))
-                    out[p.name] = f"correlation {c:+.3f} with {other}"
-        return out
+        """Parameters the data cannot identify, name -> reason (:func:`identifiability`)."""
+        return identifiability(self.result, self.free)
 
     @property
     def metrics_before(self) -> dict:
@@ -242,6 +251,7 @@ def _with_staged(problem, smooth, free, direct: FitResult, max_calls, progress, 
                                interrupted=first.interrupted or staged.interrupted)
 
 
+@with_progress("fit", "fit")
 def calibrate_model(
     model,
     data: Measurements,
@@ -269,7 +279,8 @@ def calibrate_model(
     (paper 001 eq. 22). ``starts``: how many starts (the first is the model itself);
     ``start_spread``: ``"default"`` (the model's setting), None (uniform inside the bounds) or a
     fraction of each scale. ``fd_step``, ``tol``: override the model's fit settings.
-    ``progress(calls, cost)`` is called after every model call; Ctrl-C (KeyboardInterrupt) ends
+    ``progress(calls, cost)`` is called after every model call (``progress=True``: a bar on
+    stderr, :mod:`jetcore.progress`; default silent); Ctrl-C (KeyboardInterrupt) ends
     the fit with the best point so far (``report.interrupted``). ``validate``: other
     measurements of the same model to score the fitted model on (e.g. fit at 9 bar, validate at
     8 and 10 bar). ``staged``: where the model has a smooth part of the data (the gas chart past
