@@ -13,15 +13,31 @@ the problem keeps itself.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import Any, Dict, List, Mapping, Optional, Protocol, Sequence
 
 import numpy as np
 
-__all__ = ["Layout", "FitProblem", "Problem", "ModelProblem", "FIT_RTOL"]
+__all__ = ["Layout", "FitProblem", "Problem", "ModelProblem", "FIT_RTOL", "FIT_INTEGRATOR"]
 
 #: Tight default tolerance for fits: finite differences must see the parameters, not the steps.
 FIT_RTOL = 1e-8
+
+#: The integrator of every prediction behind a fit, a comparison or a diagnosis, for both models
+#: (the one place it is chosen; a problem's ``integrator=`` overrides it). DOPRI5, not RODAS,
+#: also for the jet injector whose regularised friction is stiff near rest: where that limits
+#: DOPRI5's step (the piston creeping inside the regularisation band), RODAS's step is limited
+#: as much by accuracy (the velocity there is a fast component held to atol, on which Rosenbrock
+#: methods lose order), and elsewhere both follow the motion (a stick-slip oscillation at the
+#: stiff set), so RODAS takes as many steps, at 17 right-hand sides each instead of 6. Measured with benchmarks/stiff_jet.py (3 step experiments, 1806 observations, 9 parameter
+#: sets, serial): at rtol 1e-8 RODAS takes 3.7x DOPRI5's time at the spec defaults and 4.1x at the
+#: stiff friction set of a diagnosis (preload 44.8 N), at rtol 1e-6 1.9x and 2.4x; DOPRI5 at 1e-8
+#: (positions within 4e-7 mm of the reference) is even faster than RODAS at 1e-6 (within 1e-5 mm).
+#: RODAS pays only for a stiff linear time constant (an eddy-current lag below ~2e-3 ms; 11-50x
+#: faster at 1e-4 ms), where predictions interpolate to the model at 0 anyway (stiff_floors).
+#: docs/numerics.md, "Stiffness".
+FIT_INTEGRATOR = "dopri5"
 
 
 @dataclass(frozen=True)
@@ -86,12 +102,15 @@ class ModelProblem:
     effects, and the prediction of many parameter vectors with per-row errors.
 
     A model's subclass sets ``kind`` and implements ``_build`` (sets ``rows``, the frame rows it
-    predicts in frame order, and ``_inverse``, where the core's output for each of those rows
-    is), ``_run(models, customs) -> (predictions, errors)`` and ``layout``."""
+    predicts in frame order, ``_inverse``, where the core's output for each of those rows is, and
+    ``item_labels``, what each item of the core call is in the data's words),
+    ``_run(models, customs) -> (predictions, errors)`` and ``layout``."""
 
     kind: str = ""
+    #: One label per item of the core call (an experiment, a group of experiments), in its order.
+    item_labels: List[str] = []
 
-    def __init__(self, model, data, *, custom: Sequence = (), integrator: str = "dopri5",
+    def __init__(self, model, data, *, custom: Sequence = (), integrator: str = FIT_INTEGRATOR,
                  rtol: float = FIT_RTOL, parallel: bool = True, **options):
         self.model = model
         self.data = data
@@ -150,7 +169,7 @@ class ModelProblem:
             pred, run_errors = self._run([models[i] for i in good], [customs[i] for i in good])
             out[good] = pred[:, self._inverse]
             for i, e in zip(good, run_errors):
-                errors[i] = e
+                errors[i] = self._in_data_terms(e)
         for k, (hi, w) in blend.items():  # row k ran at 0; blend it with its run at the floor
             out[k] = (1.0 - w) * out[k] + w * out[hi]
             errors[k] = errors[k] or errors[hi]
@@ -179,6 +198,16 @@ class ModelProblem:
                     blend[k] = (len(rows), v / floor)
                     rows.append(hi)
         return np.array(rows), blend
+
+    # The core names a failing item "experiment J: ..." (J its index in the call's list).
+    _CORE_ITEM = re.compile(r"experiment (\d+): ")
+
+    def _in_data_terms(self, error: Optional[str]) -> Optional[str]:
+        """A core error with its item index replaced by what the item is in the data."""
+        m = self._CORE_ITEM.match(error or "")
+        if m is None or int(m.group(1)) >= len(self.item_labels):
+            return error
+        return f"{self.item_labels[int(m.group(1))]}: {error[m.end():]}"
 
     def first_error(self) -> Optional[str]:
         """The first error message of the last :meth:`predict` call, if any row failed."""

@@ -1,5 +1,6 @@
 //! Conversions shared by every binding: integrator choice, error mapping, array checks.
 
+use jetcore_core::error::short;
 use jetcore_core::{Method, Options, SolveError, Stats};
 use numpy::PyReadonlyArray1;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -44,7 +45,7 @@ pub fn vec1(name: &str, a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
         .as_slice()
         .map_err(|_| PyValueError::new_err(format!("{name} must be a contiguous 1-D float64 array")))?;
     if let Some(i) = s.iter().position(|v| !v.is_finite()) {
-        return Err(PyValueError::new_err(format!("{name}[{i}] = {} is not a finite number", s[i])));
+        return Err(PyValueError::new_err(format!("{name}[{i}] = {} is not a finite number", short(s[i]))));
     }
     Ok(s.to_vec())
 }
@@ -54,11 +55,12 @@ pub fn finite(name: &str, v: f64) -> PyResult<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(PyValueError::new_err(format!("{name} = {v} is not a finite number")))
+        Err(PyValueError::new_err(format!("{name} = {} is not a finite number", short(v))))
     }
 }
 
-/// The solver's work counters as a dict (n_rhs, n_steps, n_accepted, n_rejected, n_events).
+/// The solver's work counters as a dict (n_rhs, n_steps, n_accepted, n_rejected, n_events, and
+/// RODAS's n_jac, n_lu).
 pub fn stats_dict<'py>(py: Python<'py>, s: &Stats) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("n_rhs", s.n_rhs)?;
@@ -66,6 +68,8 @@ pub fn stats_dict<'py>(py: Python<'py>, s: &Stats) -> PyResult<Bound<'py, PyDict
     d.set_item("n_accepted", s.n_accepted)?;
     d.set_item("n_rejected", s.n_rejected)?;
     d.set_item("n_events", s.n_events)?;
+    d.set_item("n_jac", s.n_jac)?;
+    d.set_item("n_lu", s.n_lu)?;
     Ok(d)
 }
 
