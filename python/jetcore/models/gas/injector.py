@@ -21,6 +21,7 @@ import numpy as np
 
 from jetcore import _core
 from jetcore import arguments as arg
+from jetcore.models.views import ModelViews
 
 __all__ = ["GasInjector", "GasInjection", "GasSweep", "PAPER_EULER_DT_MS", "FORMS", "INTEGRATORS"]
 
@@ -105,7 +106,7 @@ class GasSweep:
     items: List[tuple]
 
 
-class GasInjector:
+class GasInjector(ModelViews):
     """A gas-injector parameter set with its effects.
 
     Build it from the paper set (:meth:`paper`), from physical SI parameters
@@ -283,6 +284,17 @@ class GasInjector:
     def is_choked(self, pressure_bar: float) -> bool:
         """Eq. 15 holds at this pressure: p / p_amb >= ((nu + 1) / 2)^(nu / (nu - 1))."""
         return bool(_core.gas_flow_at(_pressure(pressure_bar), self._params, self._form)["choked"])
+
+    def parameter_table(self) -> List[Dict[str, Any]]:
+        """Every parameter of the model's form, then every effect parameter (at its null when the
+        effect is off): name, symbol, value, unit, default, range, effect, description."""
+        rows = [{"name": s["name"], "symbol": s["symbol"], "value": self._params[s["name"]], "unit": s["unit"],
+                 "default": float(s["default"]), "range": s["range"], "effect": None, "description": s["doc"]}
+                for s in _core.gas_param_specs(self._form)]
+        rows += [{"name": e["parameter"], "symbol": "", "value": self._effects.get(e["parameter"], float(e["null"])),
+                  "unit": e["unit"], "default": float(e["null"]), "range": f"[{e['lower']:g}, {e['upper']:g}]",
+                  "effect": e["name"], "description": e["term"]} for e in _core.gas_effects_catalogue()]
+        return rows
 
     # ------------------------------------------------------------------ JSON
     def to_dict(self) -> Dict[str, Any]:

@@ -21,6 +21,7 @@ import numpy as np
 
 from jetcore import _core
 from jetcore import arguments as arg
+from jetcore.models.views import ModelViews
 
 __all__ = ["JetInjector", "JetResult", "JetSweep", "param_specs", "sweep", "FRICTION_MODELS", "EFFECTS",
            "SUMMARY_KEYS", "INTEGRATORS"]
@@ -161,7 +162,7 @@ class JetSweep:
         return np.array([[e is None for e in row] for row in self.errors], dtype=bool)
 
 
-class JetInjector:
+class JetInjector(ModelViews):
     """The jet-injector model with one parameter set (default: docs/models/jet.md, every
     effect off). Immutable: ``with_params`` returns a new model."""
 
@@ -222,6 +223,13 @@ class JetInjector:
                 raise ValueError(f"unknown jet-injector parameter {k!r}; known: {', '.join(merged)}")
             merged[k] = arg.real(k, v)
         return JetInjector(merged)
+
+    def parameter_table(self) -> List[Dict[str, Any]]:
+        """Every parameter, the effects' last (at their null when the effect is off): name,
+        symbol, value, unit, default, range, effect, description."""
+        return [{"name": n, "symbol": s["symbol"], "value": self._all[n], "unit": s["unit"], "default": _DEFAULTS[n],
+                 "range": s["range"], "effect": s["effect"], "description": s["doc"]}
+                for n, s in sorted(_SPECS.items(), key=lambda kv: kv[1]["effect"] is not None)]
 
     def to_dict(self) -> Dict[str, Any]:
         """A JSON-ready description: {"model": "jet_injector", "params": {...}, "effects": {...}}."""
