@@ -4,7 +4,7 @@ region by region (:func:`add_effect`, :class:`Improvement`)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Optional, Sequence
+from typing import Callable, ClassVar, Optional, Sequence
 
 from jetcore._json import json_safe
 from jetcore.diagnose import selection as sel
@@ -16,17 +16,20 @@ from jetcore.diagnose.screen import screen
 from jetcore.diagnose.statistics import ALPHA
 from jetcore.fit.compare import check_data
 from jetcore.fit.engine import FitResult
-from jetcore.fit.metrics import breakdown
+from jetcore.fit.metrics import problem_breakdown
 from jetcore.fit.staged import smooth_part
 from jetcore.models import registry
 from jetcore.progress import with_progress
+from jetcore.report.reader import ReaderViews
 
 __all__ = ["Improvement", "add_effect"]
 
 
 @dataclass
-class Improvement:
+class Improvement(ReaderViews):
     """Before/after of adding one effect: fits, metrics per region, and the improved model."""
+
+    REPORT_KIND: ClassVar[str] = "improvement"
 
     effect: str
     before: FitResult
@@ -57,23 +60,6 @@ class Improvement:
         """The unit of each fitted parameter (the model's parameter table, the effect catalogue)."""
         known = registry.kind_of(self.model_after).known_free(self.problem.custom)
         return {n: known[n].unit if n in known else "" for n in self.after.names}
-
-    # The reader's views (jetcore.report): text, notebook HTML, DataFrames.
-    def summary(self) -> str:
-        from jetcore.diagnose.text import improvement_text
-
-        return improvement_text(self.to_dict())
-
-    def _repr_html_(self) -> str:
-        from jetcore.report.views import html_view
-
-        return html_view(self)
-
-    def to_frame(self, table: str = "regions"):
-        """A DataFrame: ``"regions"`` (before / after per region) or ``"parameters"``."""
-        from jetcore.report.frames import to_frame
-
-        return to_frame(self, table)
 
 
 @with_progress("stages", "improve")
@@ -113,14 +99,10 @@ def add_effect(model, data, effect: str, *, with_effects: Sequence[str] = (), fr
     say(f"chi2/dof {sel.fmt(res_b['chi2_per_dof'])} -> {sel.fmt(res_a['chi2_per_dof'])}, "
         f"RMS {res_b['rms']:.4g} -> {res_a['rms']:.4g}")
 
-    def regions(pred):
-        frame = problem.frame.iloc[problem.rows].copy()
-        frame["predicted"] = pred
-        return breakdown(frame)
-
     model_before = problem.model_with(before.names, before.values)
     model_after = prob_with.model_with(after.names, after.values)
-    return Improvement(effect, before, after, model_before, model_after, prob_with, regions(before.predicted),
-                       regions(after.predicted), res_b, res_a, problem_before=problem)
+    return Improvement(effect, before, after, model_before, model_after, prob_with,
+                       problem_breakdown(problem, before.predicted), problem_breakdown(problem, after.predicted),
+                       res_b, res_a, problem_before=problem)
 
 

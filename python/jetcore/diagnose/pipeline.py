@@ -8,7 +8,7 @@ from __future__ import annotations
 import os
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from typing import Callable, Optional, Sequence
+from typing import Callable, ClassVar, Optional, Sequence
 
 import numpy as np
 
@@ -27,15 +27,18 @@ from jetcore.fit.engine import FitResult
 from jetcore.fit.staged import smooth_part
 from jetcore.fit.parameters import Parameter
 from jetcore.progress import with_progress
+from jetcore.report.reader import ReaderViews
 
 __all__ = ["Diagnosis", "diagnose"]
 
 
 @dataclass
-class Diagnosis:
+class Diagnosis(ReaderViews):
     """A diagnosis: ``baseline`` (the base fit's statistics, regions, parameters), ``ranking``
     (every candidate with its screen, score test and refit, best first), ``verdict`` (see
     docs/diagnosis.md), and the objects behind them (``base_fit``, ``refits``, ``problem``)."""
+
+    REPORT_KIND: ClassVar[str] = "diagnosis"
 
     baseline: dict
     ranking: list = field(default_factory=list)
@@ -53,23 +56,6 @@ class Diagnosis:
         verdict."""
         baseline = self.baseline | fit_info(self.base_fit, self.base_free, self.problem)
         return json_safe({"baseline": baseline, "ranking": self.ranking, "verdict": self.verdict})
-
-    # The reader's views (jetcore.report): text, notebook HTML, DataFrames.
-    def summary(self) -> str:
-        from jetcore.diagnose.text import diagnosis_text
-
-        return diagnosis_text(self.to_dict())
-
-    def _repr_html_(self) -> str:
-        from jetcore.report.views import html_view
-
-        return html_view(self)
-
-    def to_frame(self, table: str = "ranking"):
-        """A DataFrame: ``"ranking"``, ``"regions"`` or ``"parameters"`` (jetcore.report.frames)."""
-        from jetcore.report.frames import to_frame
-
-        return to_frame(self, table)
 
 
 def in_parallel(tasks: Sequence[Callable], progress: Callable[[int, int], None]) -> list:

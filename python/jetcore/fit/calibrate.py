@@ -16,7 +16,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from collections.abc import Iterable
-from typing import Any, Callable, Optional, Sequence, Union
+from typing import Any, Callable, ClassVar, Optional, Sequence, Union
 
 import numpy as np
 
@@ -29,6 +29,7 @@ from jetcore.fit.parameters import Parameter
 from jetcore.fit.staged import smooth_part, staged_fit
 from jetcore.models import registry
 from jetcore.progress import with_progress
+from jetcore.report.reader import ReaderViews
 
 __all__ = ["CalibrationReport", "calibrate_model", "free_parameters", "parse_free", "identifiability",
            "STRONG_CORRELATION", "LOOSE_RELATIVE_STDERR"]
@@ -120,13 +121,15 @@ def identifiability(result: FitResult, free: Optional[Sequence[Parameter]] = Non
 
 
 @dataclass
-class CalibrationReport:
+class CalibrationReport(ReaderViews):
     """A fit and its evaluation.
 
     ``result``: the :class:`jetcore.fit.engine.FitResult`; ``fitted_model``: ``model`` with the
     fitted values; ``before`` / ``after``: comparisons on the fitted data; ``validation`` /
     ``validation_before``: the fitted / initial model on the validation data (None without).
     """
+
+    REPORT_KIND: ClassVar[str] = "calibration"
 
     model: Any
     fitted_model: Any

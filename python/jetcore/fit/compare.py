@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Optional, Sequence
+from typing import Any, ClassVar, Optional, Sequence
 
 import numpy as np
 import pandas as pd
@@ -20,6 +20,7 @@ from jetcore.data.schema import MeasurementError, units as quantity_units
 from jetcore.data.table import Measurements
 from jetcore.fit.metrics import breakdown, metrics
 from jetcore.models import registry
+from jetcore.report.reader import ReaderViews
 
 __all__ = ["Comparison", "compare", "comparison", "check_data"]
 
@@ -49,7 +50,7 @@ def check_data(model, data, what: str = "data") -> Any:
 
 
 @dataclass
-class Comparison:
+class Comparison(ReaderViews):
     """A model's predictions next to the measured rows.
 
     ``frame``: the compared rows of the measurement frame (model inputs such as the jet's
@@ -59,6 +60,8 @@ class Comparison:
     :func:`jetcore.fit.metrics.breakdown`). ``by_quantity``: quantity -> metrics. ``regions``:
     the breakdown lines (overall, per quantity, per region).
     """
+
+    REPORT_KIND: ClassVar[str] = "comparison"
 
     model: Any
     data: Measurements

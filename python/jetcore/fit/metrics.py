@@ -23,7 +23,7 @@ import pandas as pd
 
 from jetcore.data import schema
 
-__all__ = ["BREAKDOWNS", "breakdown", "metrics", "normalized_residuals"]
+__all__ = ["BREAKDOWNS", "breakdown", "problem_breakdown", "metrics", "normalized_residuals"]
 
 ArrayLike = Union[Sequence[float], np.ndarray, pd.Series]
 
@@ -174,6 +174,14 @@ def breakdown(
 
 
 # --------------------------------------------------------------------------------------------
+
+
+def problem_breakdown(problem, predicted) -> list[dict[str, Any]]:
+    """:func:`breakdown` of ``predicted`` at the measured rows of a prediction problem
+    (:mod:`jetcore.fit.problem`): the regions of a fit's or a refit's predictions."""
+    frame = problem.frame.iloc[problem.rows].copy()
+    frame["predicted"] = predicted
+    return breakdown(frame)
 
 
 def _paired(measured: ArrayLike, predicted: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
