@@ -2,8 +2,8 @@
 error in one line, exit codes, JSON or text output, model files, number formatting, progress.
 
 Conventions: ``--help`` on every command; ``--json`` prints one JSON object on stdout; figures
-with ``--plot FILE.png`` (the suffix is added when missing, and every written file is announced
-on stderr); progress on stderr unless ``--quiet``; a bad argument or file is one line on stderr
+with ``--plot FILE.png`` and reports with ``--report FILE.html`` (the suffix is added when
+missing, and every written file is announced on stderr); progress on stderr unless ``--quiet``; a bad argument or file is one line on stderr
 and exit code 2; an internal error one line and exit code 1; never a traceback.
 """
 
@@ -21,7 +21,7 @@ from jetcore.arguments import INTEGRATORS
 from jetcore.fit.text import fmt, metrics_line, region_lines  # noqa: F401 (the commands' number and metric lines)
 
 __all__ = ["EXIT_OK", "EXIT_FAILURE", "EXIT_USAGE", "EXIT_INTERRUPTED", "Parser", "emit", "say", "wrote",
-           "plot_path", "write_plot", "load_model", "save_model", "fmt", "metrics_line", "region_lines", "FitProgress",
+           "plot_path", "write_plot", "report_target", "write_report", "load_model", "save_model", "fmt", "metrics_line", "region_lines", "FitProgress",
            "positive_int", "finite_float", "names_list", "INTEGRATOR_NAMES", "progress_for"]
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -72,6 +72,27 @@ def write_plot(a, out: dict, draw: Callable[[str], object]) -> None:
         path = plot_path(a.plot)
         draw(path)
         out["plot"] = path
+        wrote(path, getattr(a, "quiet", False))
+
+
+def report_target(a) -> Optional[str]:
+    """``--report FILE``: the path to write (``.html`` added when missing), checked now, so that a
+    path that cannot be written fails before the command's work (a diagnosis takes a minute)."""
+    if not getattr(a, "report", None):
+        return None
+    from jetcore.report.file import check_writable
+
+    return check_writable(a.report)
+
+
+def write_report(a, out: dict, result) -> None:
+    """``--report FILE``: write ``result``'s self-contained HTML report (:mod:`jetcore.report`),
+    record it in the JSON result and announce it (unless ``--quiet``)."""
+    if getattr(a, "report", None):
+        from jetcore.report import write
+
+        path = write(result, a.report)
+        out["report"] = path
         wrote(path, getattr(a, "quiet", False))
 
 

@@ -15,7 +15,7 @@ import math
 import sys
 
 from jetcore.cli.common import (EXIT_INTERRUPTED, EXIT_OK, FitProgress, emit, load_model, positive_int, progress_for,
-                                save_model, write_plot)
+                                report_target, save_model, write_plot, write_report)
 from jetcore.fit.text import calibration_text, comparison_text
 from jetcore.progress import close
 
@@ -23,19 +23,24 @@ __all__ = ["add_compare", "add_fit", "add_data_arguments"]
 
 
 def add_data_arguments(p: argparse.ArgumentParser) -> None:
-    """The arguments every data command shares: the table, the model file, --json, --plot."""
-    p.add_argument("data", metavar="DATA.csv", help="measurement table (tidy CSV, docs/measurements.md)")
+    """The arguments every data command shares: the table, the model file, --json, --plot, --report."""
+    p.add_argument("data", metavar="DATA.csv", help="measurement table (tidy CSV, docs/measurements.md), or the name "
+                   "of a bundled dataset (jetcore datasets)")
     p.add_argument("--params", metavar="FILE.json", help="model parameters: a model's to_dict() JSON "
                    "(default: the paper set)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--plot", metavar="FILE.png", help="write the figure (measured with std band, model, residuals)")
+    p.add_argument("--report", metavar="FILE.html", help="write a self-contained HTML report: the verdict in words, "
+                   "where the model fails, the tables with units and flags, the figure inline (no network)")
 
 
 def load_data_and_model(a: argparse.Namespace):
-    """The table of ``a.data`` and the model for it (``a.params`` or its kind's default)."""
+    """The table of ``a.data`` and the model for it (``a.params`` or its kind's default);
+    ``a.report`` becomes the checked report path (:func:`report_target`), before any work."""
     from jetcore.data import load
     from jetcore.models import registry
 
+    a.report = report_target(a)
     data = load(a.data)
     kind = registry.kind(data.model)
     return data, kind, load_model(a.params, kind)
@@ -52,6 +57,7 @@ def _cmd_compare(a: argparse.Namespace) -> int:
     out = comparison.to_dict()
     out["params_source"] = a.params or "paper set"
     write_plot(a, out, comparison.plot)
+    write_report(a, out, comparison)
 
     emit(out, a.json, comparison_text)
     return EXIT_OK
@@ -103,6 +109,7 @@ def _cmd_fit(a: argparse.Namespace) -> int:
         save_model(report.fitted_model, a.out, a.quiet)
     out = report.to_dict()
     write_plot(a, out, report.plot)
+    write_report(a, out, report)
 
     emit(out, a.json, lambda o: calibration_text(o, a.out))
     if report.interrupted:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from jetcore.cli.common import EXIT_OK, emit, names_list, progress_for, save_model, write_plot
+from jetcore.cli.common import EXIT_OK, emit, names_list, progress_for, save_model, write_plot, write_report
 from jetcore.cli.data import add_data_arguments, load_data_and_model
 from jetcore.progress import close
 
@@ -48,7 +48,7 @@ def _cmd_diagnose(a) -> int:
         diagnosis_figure(d, path)
 
     write_plot(a, out, draw)
-
+    write_report(a, out, d)
     emit(out, a.json, diagnosis_text)
     return EXIT_OK
 
@@ -73,7 +73,7 @@ def _cmd_improve(a) -> int:
         improvement_figure(imp, path)
 
     write_plot(a, out, draw)
-
+    write_report(a, out, imp)
     emit(out, a.json, improvement_text)
     return EXIT_OK
 
