@@ -11,6 +11,7 @@ layouts are small on purpose (a CI budget): gas charts at 9 and 10 bar every 0.1
 import numpy as np
 import pandas as pd
 import pytest
+from diagnosis_cases import GAS_LAYOUT, JET_LAYOUT, reference_case, reference_table
 from reference import cases
 
 from jetcore.data import Measurements
@@ -25,29 +26,8 @@ from jetcore.models.jet.problem import JetProblem
 
 GAS = registry.kind("gas_injector")
 JET = registry.kind("jet_injector")
-GAS_LAYOUT = {"pressures_bar": (9.0, 10.0), "injection_times_ms": tuple(np.round(np.arange(1.0, 6.0 + 1e-9, 0.1), 10))}
-JET_LAYOUT = {"steps": ((304.0, 25.0),), "times_ms": tuple(np.round(np.arange(0.5, 25.0 + 1e-9, 0.5), 10))}
 VERDICT_KEYS = {"missing_effect", "adequate_after", "parameter_changes", "ambiguous", "discriminating_experiment",
                 "noise", "decisive_aic", "message"}
-
-
-def reference_case(kind, seed, spread, effect=None, size=None, fixed=(), exact=None):
-    """A reference truth: the default free set and ``fixed`` off by up to ``spread``, the effect
-    at ``size`` times its typical size (its first allowed side), ``exact`` deviations on top."""
-    names = [p.name for p in kind.default_free()] + list(fixed)
-    case = cases.draw_case(kind.name, seed, names, spread)
-    if effect is not None:
-        for p in kind.effect(effect).params:
-            side = 1.0 if p.null + size * p.scale <= p.upper else -1.0
-            case["effect_params"][p.name] = p.null + side * size * p.scale
-        case["effect"] = effect
-    case["base"].update(exact or {})
-    return case
-
-
-def reference_table(case, **kw) -> Measurements:
-    layout = GAS_LAYOUT if case["model"] == "gas_injector" else JET_LAYOUT
-    return Measurements.from_frame(cases.case_table(case, **{**layout, **kw}), source="<reference>")
 
 
 def named_or_ambiguous_with(verdict, truth) -> bool:
