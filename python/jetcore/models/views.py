@@ -53,6 +53,7 @@ class ModelViews:
                 for r in self.parameter_table()]
         table = {"caption": "parameters (marked !: off the default)",
                  "columns": ["name", "symbol", "value", "unit", "default", "allowed", "effect", "meaning"],
-                 "numeric": [False, False, True, False, True, False, False, False], "rows": rows}
+                 "numeric": [False, False, True, False, True, False, False, False],
+                 "prose": [False] * 7 + [True], "rows": rows}
         section = {"id": "parameters", "title": "Parameters", "paragraphs": [], "tables": [table], "figures": []}
         return fragment(self._title(), None, [section])

@@ -3,7 +3,8 @@ self-contained page (:func:`page`: CSS inline, figures as data URIs, no script, 
 and a fragment for a notebook cell (:func:`fragment`). A view is plain data:
 
 - a *section*: ``{"id", "title", "paragraphs": [str], "tables": [table], "figures": [figure]}``;
-- a *table*: ``{"caption", "columns": [str], "rows": [[cell]], "numeric": [bool]}``, a cell a
+- a *table*: ``{"caption", "columns": [str], "rows": [[cell]], "numeric": [bool], "prose": [bool]}``
+  (numeric columns right-aligned on one line, prose columns wrapped no narrower than a phrase), a cell a
   string or ``{"text", "flag": reason}`` (flagged: drawn marked, the reason as its tooltip);
 - a *figure*: ``{"src": data URI, "alt", "caption"}``;
 - a *verdict*: ``{"title", "text", "tone"}`` with tone "ok", "found", "ambiguous", "fail" or "info".

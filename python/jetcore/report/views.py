@@ -41,8 +41,10 @@ def _section(sid: str, title: str, paragraphs: Sequence[str] = (), tables: Seque
     return {"id": sid, "title": title, "paragraphs": list(paragraphs), "tables": list(tables), "figures": list(figures)}
 
 
-def _table(caption: str, columns: Sequence[str], rows: list, numeric: Sequence[bool]) -> dict:
-    return {"caption": caption, "columns": list(columns), "rows": rows, "numeric": list(numeric)}
+def _table(caption: str, columns: Sequence[str], rows: list, numeric: Sequence[bool], prose: Sequence[int] = ()) -> dict:
+    """A table of the view; ``prose``: the indexes of the columns of running text."""
+    return {"caption": caption, "columns": list(columns), "rows": rows, "numeric": list(numeric),
+            "prose": [k in prose for k in range(len(columns))]}
 
 
 def _opt(x, unit: str = "", digits: int = 4) -> str:
@@ -50,6 +52,13 @@ def _opt(x, unit: str = "", digits: int = 4) -> str:
     if x is None or (isinstance(x, float) and math.isnan(x)):
         return "-"
     return with_unit(x, unit, digits)
+
+
+def _p(p) -> str:
+    """A p-value; one below the smallest double shows as such, not as 0."""
+    if p is None or (isinstance(p, float) and math.isnan(p)):
+        return "-"
+    return "< 1e-300" if p == 0 else fmt(p, 2)
 
 
 def _unit(u) -> str:
@@ -73,8 +82,8 @@ def _adequacy(chi2, dof) -> tuple:
     if p is None:
         return "info", "the noise is not stated (no std column), so whether this is within the noise cannot be judged"
     if p >= ALPHA:
-        return "ok", f"consistent with the noise (p = {p:.2g})"
-    return "fail", f"beyond the noise (p = {p:.2g} < {ALPHA:g})"
+        return "ok", f"consistent with the noise (p = {_p(p)})"
+    return "fail", f"beyond the noise (p {'' if p == 0 else '= '}{_p(p)}; below {ALPHA:g})"
 
 
 def parameters_table(df, caption: str) -> dict:
@@ -122,7 +131,7 @@ def regions_table(df, caption: str) -> dict:
              {"text": _opt(r["chi2_per_dof"]), "flag": "beyond the noise" if r["beyond"] else None}]
             for label, r in df.iterrows()]
     return _table(caption, ["region", "n", "unit", "RMS", "mean |error|", "max |error|", "bias", "R²", "chi²/n"],
-                  rows, [False, True, False, True, True, True, True, True, True])
+                  rows, [False, True, False, True, True, True, True, True, True], (0,))
 
 
 def before_after_section(df, beyond_after: dict, label_after: str, sid: str = "before-after",
@@ -137,7 +146,7 @@ def before_after_section(df, beyond_after: dict, label_after: str, sid: str = "b
                      {"text": _opt(r["chi2_per_dof_after"]), "flag": "still beyond the noise" if still else None}])
     table = _table(f"RMS and chi²/n (dof = n in every region) before and {label_after}",
                    ["region", "n", "unit", "RMS before", f"RMS {label_after}", "after / before", "chi²/n before",
-                    f"chi²/n {label_after}"], rows, [False, True, False, True, True, True, True, True])
+                    f"chi²/n {label_after}"], rows, [False, True, False, True, True, True, True, True], (0,))
     paragraphs = [intro] if intro else []
     still = [k for k, v in beyond_after.items() if v]
     known = any(e is not None for e in df["chi2_per_dof_after"])
@@ -154,7 +163,7 @@ def _beyond_by_label(entries: Sequence[dict]) -> dict:
 def failing_table(df, caption: str) -> dict:
     rows = [[r["description"], int(r["points"]), "model " + r["sign"], _opt(r["max_abs_residual"], r["unit"])]
             for _, r in df.iterrows()]
-    return _table(caption, ["where", "points", "sign", "largest |residual|"], rows, [False, True, False, True])
+    return _table(caption, ["where", "points", "sign", "largest |residual|"], rows, [False, True, False, True], (0,))
 
 
 def figure_section(draw: Callable[[], object], alt: str, caption: str) -> dict:
@@ -261,10 +270,10 @@ def ranking_table(df) -> dict:
         sizes = ", ".join(f"{p} = {_opt(v, r['units'].get(p))} ± {_opt(r['stderr'].get(p), r['units'].get(p), 2)}"
                           for p, v in r["params"].items())
         rows.append([str(k), name, r["kind"], _opt(r["delta_aic"], digits=4), _opt(r["chi2_per_dof"], digits=3),
-                     _opt(r["lr_p_value"], digits=2), _opt(r["screen_chi2_drop"], digits=3), sizes, r["description"]])
+                     _p(r["lr_p_value"]), _opt(r["screen_chi2_drop"], digits=3), sizes, r["description"]])
     return _table("every candidate refitted with the base set free, best (lowest AIC) first",
                   ["#", "candidate", "kind", "ΔAIC", "chi²/dof", "LR p", "screen χ² drop", "fitted sizes", "mechanism"],
-                  rows, [True, False, False, True, True, True, True, False, False])
+                  rows, [True, False, False, True, True, True, True, False, False], (7, 8))
 
 
 def _experiment_section(v: dict) -> dict:
@@ -274,7 +283,7 @@ def _experiment_section(v: dict) -> dict:
         tables.append(_table("hypotheses the data cannot tell apart (AIC within "
                              f"{v.get('decisive_aic', 10):g})", ["hypothesis", "chi²/dof", "AIC", "fitted sizes"],
                              [[e["name"], _opt(e["chi2_per_dof"], digits=3), _opt(e["aic"], digits=6), e["description"]]
-                              for e in rivals], [False, True, True, False]))
+                              for e in rivals], [False, True, True, False], (3,)))
     if exp:
         words = [f"Measure {exp['description']}: the rivals' fitted models differ there by "
                  f"{exp['separation_sigma']:.1f} sigma of the noise ({with_unit(exp['std'], exp['unit'], 3)})."]
