@@ -2,8 +2,8 @@
 error in one line, exit codes, JSON or text output, model files, number formatting, progress.
 
 Conventions: ``--help`` on every command; ``--json`` prints one JSON object on stdout; figures
-with ``--plot FILE.png`` (the suffix is added when missing, and every written file is announced
-on stderr); progress on stderr unless ``--quiet``; a bad argument or file is one line on stderr
+with ``--plot FILE.png`` and reports with ``--report FILE.html`` (the suffix is added when
+missing, and every written file is announced on stderr); progress on stderr unless ``--quiet``; a bad argument or file is one line on stderr
 and exit code 2; an internal error one line and exit code 1; never a traceback.
 """
 
@@ -18,10 +18,11 @@ import time
 from typing import Callable, Optional
 
 from jetcore.arguments import INTEGRATORS
+from jetcore.fit.text import fmt, metrics_line, region_lines  # noqa: F401 (the commands' number and metric lines)
 
 __all__ = ["EXIT_OK", "EXIT_FAILURE", "EXIT_USAGE", "EXIT_INTERRUPTED", "Parser", "emit", "say", "wrote",
-           "plot_path", "write_plot", "load_model", "save_model", "fmt", "metrics_line", "region_lines", "FitProgress",
-           "positive_int", "finite_float", "names_list", "INTEGRATOR_NAMES"]
+           "plot_path", "write_plot", "report_target", "write_report", "load_model", "save_model", "fmt", "metrics_line", "region_lines", "FitProgress",
+           "positive_int", "finite_float", "names_list", "INTEGRATOR_NAMES", "progress_for"]
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 #: The integrators every model accepts (from the core).
@@ -74,6 +75,27 @@ def write_plot(a, out: dict, draw: Callable[[str], object]) -> None:
         wrote(path, getattr(a, "quiet", False))
 
 
+def report_target(a) -> Optional[str]:
+    """``--report FILE``: the path to write (``.html`` added when missing), checked now, so that a
+    path that cannot be written fails before the command's work (a diagnosis takes a minute)."""
+    if not getattr(a, "report", None):
+        return None
+    from jetcore.report.file import check_writable
+
+    return check_writable(a.report)
+
+
+def write_report(a, out: dict, result) -> None:
+    """``--report FILE``: write ``result``'s self-contained HTML report (:mod:`jetcore.report`),
+    record it in the JSON result and announce it (unless ``--quiet``)."""
+    if getattr(a, "report", None):
+        from jetcore.report import write
+
+        path = write(result, a.report)
+        out["report"] = path
+        wrote(path, getattr(a, "quiet", False))
+
+
 def load_model(path: Optional[str], kind):
     """The model for a table of ``kind``: from a ``to_dict()`` JSON file, or the kind's default.
     A file may also hold ``{"model": {...}}`` (what ``jetcore improve --out`` writes)."""
@@ -105,31 +127,6 @@ def save_model(model, path: str, quiet: bool = False) -> None:
         json.dump(model.to_dict(), handle, indent=1, sort_keys=True, allow_nan=False)
         handle.write("\n")
     wrote(path, quiet)
-
-
-def fmt(x, digits: int = 4) -> str:
-    """A number in ``digits`` significant digits ('-' for None, 'inf' / 'nan')."""
-    if x is None:
-        return "-"
-    if isinstance(x, float) and not math.isfinite(x):
-        return "inf" if x > 0 else "nan"
-    return f"{x:.{digits}g}"
-
-
-def metrics_line(m: Optional[dict]) -> str:
-    if m is None:
-        return "-"
-    unit = m.get("unit", "")
-    return (f"RMS {fmt(m['rms'])} {unit}, mean |err| {fmt(m['mae'])} {unit}, max {fmt(m['max_abs'])} {unit}, "
-            f"R^2 {fmt(m['r2'], 5)}, chi2/dof {fmt(m['chi2_per_dof'])} (n = {m['n']})")
-
-
-def region_lines(regions: list) -> list:
-    lines = [f"  {'region':<70} {'n':>5} {'RMS':>9} {'mean|err|':>9} {'max':>9} {'R^2':>8} {'chi2/dof':>8}"]
-    for r in regions:
-        lines.append(f"  {r['label'][:70]:<70} {r['n']:>5} {fmt(r['rms']):>9} {fmt(r['mae']):>9} "
-                     f"{fmt(r['max_abs']):>9} {fmt(r['r2'], 5):>8} {fmt(r['chi2_per_dof']):>8}")
-    return lines
 
 
 class FitProgress:
@@ -173,3 +170,18 @@ def finite_float(text: str) -> float:
 def names_list(text: Optional[str]) -> list:
     """'a,b, c' -> ['a', 'b', 'c'] (None or empty -> [])."""
     return [n.strip() for n in text.split(",") if n.strip()] if text else []
+
+
+def progress_for(a, kind: str, desc: str, plain: Optional[Callable] = None):
+    """A long command's progress (:mod:`jetcore.progress`): None with ``--quiet``; a tqdm bar on
+    stderr when stderr is a terminal; else plain lines (``plain()``; default :class:`FitProgress`
+    for a fit, one line per stage otherwise). Close it with :func:`jetcore.progress.close`."""
+    if getattr(a, "quiet", False):
+        return None
+    if sys.stderr.isatty():
+        from jetcore.progress import make
+
+        return make(kind, desc, notebook=False)
+    if plain is not None:
+        return plain()
+    return FitProgress() if kind == "fit" else (lambda s: say(f"  {s}"))

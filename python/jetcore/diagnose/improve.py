@@ -4,26 +4,32 @@ region by region (:func:`add_effect`, :class:`Improvement`)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Optional, Sequence
+from typing import Callable, ClassVar, Optional, Sequence
 
 from jetcore._json import json_safe
 from jetcore.diagnose import selection as sel
 from jetcore.diagnose.candidates import candidates
+from jetcore.diagnose.fitinfo import fit_info
 from jetcore.diagnose.noise import estimate_noise, with_std
 from jetcore.diagnose.regions import region_dicts, residual_analysis
 from jetcore.diagnose.screen import screen
 from jetcore.diagnose.statistics import ALPHA
 from jetcore.fit.compare import check_data
 from jetcore.fit.engine import FitResult
-from jetcore.fit.metrics import breakdown
+from jetcore.fit.metrics import problem_breakdown
 from jetcore.fit.staged import smooth_part
+from jetcore.models import registry
+from jetcore.progress import with_progress
+from jetcore.report.reader import ReaderViews
 
 __all__ = ["Improvement", "add_effect"]
 
 
 @dataclass
-class Improvement:
+class Improvement(ReaderViews):
     """Before/after of adding one effect: fits, metrics per region, and the improved model."""
+
+    REPORT_KIND: ClassVar[str] = "improvement"
 
     effect: str
     before: FitResult
@@ -35,22 +41,38 @@ class Improvement:
     metrics_after: list
     diagnosis_before: dict
     diagnosis_after: dict
+    #: The problem ``before`` was fitted on (``problem`` is the one with the effect).
+    problem_before: object = None
 
     def to_dict(self) -> dict:
         def clean(res):
             return {k: v for k, v in res.items() if k not in ("regions", "normalized_residuals")} | {
                 "regions": region_dicts(res["regions"])}
+        info = fit_info(self.after, None, self.problem)
         return json_safe({"effect": self.effect, "params": self.after.params, "stderr": self.after.stderrs,
-                "before": clean(self.diagnosis_before), "after": clean(self.diagnosis_after),
-                "metrics_before": self.metrics_before, "metrics_after": self.metrics_after})
+                "units": self.units, "unidentifiable": info["unidentifiable"], "correlation": info["correlation"],
+                "rms_unit": info["rms_unit"], "before": clean(self.diagnosis_before),
+                "after": clean(self.diagnosis_after), "metrics_before": self.metrics_before,
+                "metrics_after": self.metrics_after})
+
+    @property
+    def units(self) -> dict:
+        """The unit of each fitted parameter (the model's parameter table, the effect catalogue)."""
+        known = registry.kind_of(self.model_after).known_free(self.problem.custom)
+        return {n: known[n].unit if n in known else "" for n in self.after.names}
 
 
+@with_progress("stages", "improve")
 def add_effect(model, data, effect: str, *, with_effects: Sequence[str] = (), free=None, custom: Sequence = (),
                alpha: float = ALPHA, progress: Optional[Callable[[str], None]] = None,
-               problem_kw: Optional[dict] = None) -> Improvement:
+               problem_kw: Optional[dict] = None, base_fit: Optional[FitResult] = None) -> Improvement:
     """Fit the model without and with ``effect`` (both with ``with_effects``) and compare them
     region by region. ``effect`` is an effect's name, or ``release:PARAM`` to free one of the
-    model's fixed parameters (what a diagnosis reports as a parameter change)."""
+    model's fixed parameters (what a diagnosis reports as a parameter change). ``base_fit``: the
+    fit without the effect already made (a diagnosis's ``base_fit`` of the same model, data and
+    free set), so that "before" is the number the diagnosis reported; default: fitted here.
+    ``progress``: a callable of a message, True (a bar on stderr, :mod:`jetcore.progress`) or
+    None / False (silent)."""
     kind = check_data(model, data)
     say = progress or (lambda s: None)
     free = list(kind.default_free() if free is None else free)
@@ -62,8 +84,11 @@ def add_effect(model, data, effect: str, *, with_effects: Sequence[str] = (), fr
     problem = kind.problem(model, data, custom=custom, **(problem_kw or {}))
     problem = sel.start_effects_in_model(with_std(problem, estimate_noise(problem)), free, with_list)
     smooth = smooth_part(problem)
-    say(f"fitting without {effect}")
-    before = sel.fit_base(problem, base_free, smooth)
+    if base_fit is not None and list(base_fit.names) == [p.name for p in base_free]:
+        before = base_fit
+    else:
+        say(f"fitting without {effect}")
+        before = sel.fit_base(problem, base_free, smooth)
     say(f"fitting with {effect}")
     fitted = problem.with_values(dict(zip(before.names, before.values)))
     anchors = sel.anchors(fitted, before, base_free, problem.initial([p.name for p in base_free]))
@@ -74,14 +99,10 @@ def add_effect(model, data, effect: str, *, with_effects: Sequence[str] = (), fr
     say(f"chi2/dof {sel.fmt(res_b['chi2_per_dof'])} -> {sel.fmt(res_a['chi2_per_dof'])}, "
         f"RMS {res_b['rms']:.4g} -> {res_a['rms']:.4g}")
 
-    def regions(pred):
-        frame = problem.frame.iloc[problem.rows].copy()
-        frame["predicted"] = pred
-        return breakdown(frame)
-
     model_before = problem.model_with(before.names, before.values)
     model_after = prob_with.model_with(after.names, after.values)
-    return Improvement(effect, before, after, model_before, model_after, prob_with, regions(before.predicted),
-                       regions(after.predicted), res_b, res_a)
+    return Improvement(effect, before, after, model_before, model_after, prob_with,
+                       problem_breakdown(problem, before.predicted), problem_breakdown(problem, after.predicted),
+                       res_b, res_a, problem_before=problem)
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 import os
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from typing import Callable, Optional, Sequence
+from typing import Callable, ClassVar, Optional, Sequence
 
 import numpy as np
 
@@ -17,6 +17,7 @@ from jetcore.diagnose import nuisance as nz
 from jetcore.diagnose import selection as sel
 from jetcore.diagnose.candidates import candidates as list_candidates
 from jetcore.diagnose.discriminate import discriminating_experiment
+from jetcore.diagnose.fitinfo import fit_info
 from jetcore.diagnose.noise import estimate_noise, with_std
 from jetcore.diagnose.regions import region_dicts, residual_analysis
 from jetcore.diagnose.screen import ScoreResult, score_test, screen_all
@@ -25,15 +26,19 @@ from jetcore.fit.compare import check_data
 from jetcore.fit.engine import FitResult
 from jetcore.fit.staged import smooth_part
 from jetcore.fit.parameters import Parameter
+from jetcore.progress import with_progress
+from jetcore.report.reader import ReaderViews
 
 __all__ = ["Diagnosis", "diagnose"]
 
 
 @dataclass
-class Diagnosis:
+class Diagnosis(ReaderViews):
     """A diagnosis: ``baseline`` (the base fit's statistics, regions, parameters), ``ranking``
     (every candidate with its screen, score test and refit, best first), ``verdict`` (see
     docs/diagnosis.md), and the objects behind them (``base_fit``, ``refits``, ``problem``)."""
+
+    REPORT_KIND: ClassVar[str] = "diagnosis"
 
     baseline: dict
     ranking: list = field(default_factory=list)
@@ -46,8 +51,11 @@ class Diagnosis:
     residuals: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        """The JSON contract of ``jetcore diagnose --json``: baseline, ranking, verdict."""
-        return json_safe({"baseline": self.baseline, "ranking": self.ranking, "verdict": self.verdict})
+        """The JSON contract of ``jetcore diagnose --json``: baseline (with the base fit's
+        ``stderr``, ``unidentifiable``, ``correlation``, ``rms_unit``: :mod:`.fitinfo`), ranking,
+        verdict."""
+        baseline = self.baseline | fit_info(self.base_fit, self.base_free, self.problem)
+        return json_safe({"baseline": baseline, "ranking": self.ranking, "verdict": self.verdict})
 
 
 def in_parallel(tasks: Sequence[Callable], progress: Callable[[int, int], None]) -> list:
@@ -63,6 +71,7 @@ def in_parallel(tasks: Sequence[Callable], progress: Callable[[int, int], None])
     return out
 
 
+@with_progress("stages", "diagnose")
 def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optional[Sequence[str]] = None,
              free: Optional[Sequence[Parameter]] = None, custom: Sequence = (), releases: bool = True,
              alpha: float = ALPHA, progress: Optional[Callable[[str], None]] = None,

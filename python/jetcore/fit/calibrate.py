@@ -16,7 +16,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from collections.abc import Iterable
-from typing import Any, Callable, Optional, Sequence, Union
+from typing import Any, Callable, ClassVar, Optional, Sequence, Union
 
 import numpy as np
 
@@ -28,8 +28,10 @@ from jetcore.fit.engine import FitResult, fit
 from jetcore.fit.parameters import Parameter
 from jetcore.fit.staged import smooth_part, staged_fit
 from jetcore.models import registry
+from jetcore.progress import with_progress
+from jetcore.report.reader import ReaderViews
 
-__all__ = ["CalibrationReport", "calibrate_model", "free_parameters", "parse_free",
+__all__ = ["CalibrationReport", "calibrate_model", "free_parameters", "parse_free", "identifiability",
            "STRONG_CORRELATION", "LOOSE_RELATIVE_STDERR"]
 
 #: A correlation beyond this (in absolute value) flags a pair the data hardly tell apart.
@@ -92,14 +94,42 @@ def free_parameters(model, free=None, custom: Sequence = ()) -> list:
     return out
 
 
+def identifiability(result: FitResult, free: Optional[Sequence[Parameter]] = None) -> dict:
+    """The parameters of a fit the data cannot identify, name -> reason: a near-singular
+    direction of the Jacobian (:func:`jetcore.fit.engine.uncertainty`), a standard error at least
+    as wide as the parameter's bounds (when ``free`` gives them), a relative standard error above
+    :data:`LOOSE_RELATIVE_STDERR`, or a correlation beyond :data:`STRONG_CORRELATION` with
+    another free parameter."""
+    r = result
+    bounds = {p.name: (p.lower, p.upper) for p in (free or ())}
+    out = {n: "near-singular direction of the Jacobian" for n in r.unidentifiable}
+    for i, (name, s, v) in enumerate(zip(r.names, r.stderr, r.values)):
+        if name in out or not np.isfinite(s):
+            continue
+        lo, hi = bounds.get(name, (-math.inf, math.inf))
+        if s >= hi - lo:
+            out[name] = "standard error exceeds the width of its bounds"
+        elif s > LOOSE_RELATIVE_STDERR * abs(v):
+            out[name] = f"relative standard error {s / abs(v) if v else math.inf:.2g} > {LOOSE_RELATIVE_STDERR:g}"
+        else:
+            partners = [(r.names[j], c) for j, c in enumerate(r.correlation[i])
+                        if j != i and np.isfinite(c) and abs(c) > STRONG_CORRELATION]
+            if partners:
+                other, c = max(partners, key=lambda t: abs(t[1]))
+                out[name] = f"correlation {c:+.3f} with {other}"
+    return out
+
+
 @dataclass
-class CalibrationReport:
+class CalibrationReport(ReaderViews):
     """A fit and its evaluation.
 
     ``result``: the :class:`jetcore.fit.engine.FitResult`; ``fitted_model``: ``model`` with the
     fitted values; ``before`` / ``after``: comparisons on the fitted data; ``validation`` /
     ``validation_before``: the fitted / initial model on the validation data (None without).
     """
+
+    REPORT_KIND: ClassVar[str] = "calibration"
 
     model: Any
     fitted_model: Any
@@ -139,26 +169,8 @@ class CalibrationReport:
 
     @property
     def unidentifiable(self) -> dict:
-        """Parameters the data cannot identify, with the reason: a near-singular direction of the
-        Jacobian (:func:`jetcore.fit.engine.uncertainty`), a standard error at least as wide as
-        the parameter's bounds, a relative standard error above :data:`LOOSE_RELATIVE_STDERR`,
-        or a correlation beyond :data:`STRONG_CORRELATION` with another free parameter."""
-        r = self.result
-        out = {n: "near-singular direction of the Jacobian" for n in r.unidentifiable}
-        for i, (p, s, v) in enumerate(zip(self.free, r.stderr, r.values)):
-            if p.name in out or not np.isfinite(s):
-                continue
-            if s >= p.upper - p.lower:
-                out[p.name] = "standard error exceeds the width of its bounds"
-            elif s > LOOSE_RELATIVE_STDERR * abs(v):
-                out[p.name] = f"relative standard error {s / abs(v) if v else math.inf:.2g} > {LOOSE_RELATIVE_STDERR:g}"
-            else:
-                partners = [(r.names[j], c) for j, c in enumerate(r.correlation[i])
-                            if j != i and np.isfinite(c) and abs(c) > STRONG_CORRELATION]
-                if partners:
-                    other, c = max(partners, key=lambda t: abs(t[1]))
-                    out[p.name] = f"correlation {c:+.3f} with {other}"
-        return out
+        """Parameters the data cannot identify, name -> reason (:func:`identifiability`)."""
+        return identifiability(self.result, self.free)
 
     @property
     def metrics_before(self) -> dict:
@@ -248,6 +260,7 @@ def _with_staged(problem, smooth, free, direct: FitResult, max_calls, progress, 
                                interrupted=first.interrupted or staged.interrupted)
 
 
+@with_progress("fit", "fit")
 def calibrate_model(
     model,
     data: Measurements,
@@ -277,7 +290,8 @@ def calibrate_model(
     :data:`jetcore.arguments.MAX_FIT_CALLS`), ``seed`` of the extra starts;
     ``start_spread``: ``"default"`` (the model's setting), None (uniform inside the bounds) or a
     fraction of each scale. ``fd_step``, ``tol``: override the model's fit settings.
-    ``progress(calls, cost)`` is called after every model call; Ctrl-C (KeyboardInterrupt) ends
+    ``progress(calls, cost)`` is called after every model call (``progress=True``: a bar on
+    stderr, :mod:`jetcore.progress`; default silent); Ctrl-C (KeyboardInterrupt) ends
     the fit with the best point so far (``report.interrupted``). ``validate``: other
     measurements of the same model to score the fitted model on (e.g. fit at 9 bar, validate at
     8 and 10 bar). ``staged``: where the model has a smooth part of the data (the gas chart past
@@ -323,13 +337,16 @@ def calibrate_model(
     fitted = problem.model_with(names, result.values)
     custom_values = {n: v for n, v in result.params.items() if n in problem.custom_values}
     n_free = len(free)
-    after = comparison(fitted, data, problem, result.predicted, n_free, zone_boundary_ms, time_windows_ms)
+    at_fit = dict(zip(names, result.values))
+    after = comparison(fitted, data, problem.with_values(at_fit), result.predicted, n_free, zone_boundary_ms,
+                       time_windows_ms)
     validation = validation_before = None
     if validate is not None:
         vproblem = kind.problem(model, validate, **problem_options)
         both = vproblem.predict(names, np.vstack([result.initial_values, result.values]))
         validation_before = comparison(model, validate, vproblem, both[0], 0, zone_boundary_ms, time_windows_ms)
-        validation = comparison(fitted, validate, vproblem, both[1], 0, zone_boundary_ms, time_windows_ms)
+        validation = comparison(fitted, validate, vproblem.with_values(at_fit), both[1], 0, zone_boundary_ms,
+                                time_windows_ms)
     return CalibrationReport(model=model, fitted_model=fitted, free=free, result=result, before=before,
                              after=after, validation=validation, validation_before=validation_before,
                              custom_values=custom_values)

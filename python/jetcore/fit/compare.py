@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Optional, Sequence
+from typing import Any, ClassVar, Optional, Sequence
 
 import numpy as np
 import pandas as pd
@@ -20,6 +20,7 @@ from jetcore.data.schema import MeasurementError, units as quantity_units
 from jetcore.data.table import Measurements
 from jetcore.fit.metrics import breakdown, metrics
 from jetcore.models import registry
+from jetcore.report.reader import ReaderViews
 
 __all__ = ["Comparison", "compare", "comparison", "check_data"]
 
@@ -49,7 +50,7 @@ def check_data(model, data, what: str = "data") -> Any:
 
 
 @dataclass
-class Comparison:
+class Comparison(ReaderViews):
     """A model's predictions next to the measured rows.
 
     ``frame``: the compared rows of the measurement frame (model inputs such as the jet's
@@ -60,6 +61,8 @@ class Comparison:
     the breakdown lines (overall, per quantity, per region).
     """
 
+    REPORT_KIND: ClassVar[str] = "comparison"
+
     model: Any
     data: Measurements
     frame: pd.DataFrame
@@ -67,6 +70,9 @@ class Comparison:
     by_quantity: dict
     regions: list
     n_params: int = 0
+    #: The prediction problem whose ``predict_at()`` gives ``frame["predicted"]`` (figures draw the
+    #: model on a dense grid through it); None when unknown.
+    problem: Any = None
 
     def to_dict(self) -> dict:
         """JSON-ready: ``source``, ``model`` (its name), ``n_params``, ``metrics``,
@@ -99,7 +105,8 @@ def compare(model, data: Measurements, *, n_params: int = 0, zone_boundary_ms: O
 
 def comparison(model, data, problem, predicted, n_params: int = 0, zone_boundary_ms: Optional[float] = None,
                time_windows_ms=None) -> Comparison:
-    """A :class:`Comparison` of predictions already made by ``problem`` (a fit's, say)."""
+    """A :class:`Comparison` of predictions already made by ``problem`` (at its own values: a
+    fit's problem with the fitted values set, say)."""
     kind = registry.kind_of(model)
     frame = data.frame.iloc[problem.rows].reset_index(drop=True)
     predicted = np.asarray(predicted, dtype=float)
@@ -135,7 +142,7 @@ def comparison(model, data, problem, predicted, n_params: int = 0, zone_boundary
     else:
         overall = {"unit": regions[0]["unit"], **_strip(regions[0])}
     return Comparison(model=model, data=data, frame=frame, metrics=overall, by_quantity=by_quantity,
-                      regions=regions, n_params=n_params)
+                      regions=regions, n_params=n_params, problem=problem)
 
 
 def _strip(row: dict) -> dict:
