@@ -7,36 +7,74 @@ pub enum SolveError {
     /// An input is out of its allowed range (name, value, what is allowed).
     InvalidInput(String),
     /// Too many events at (nearly) one instant: a Zeno cascade the model did not resolve.
-    Zeno { t: f64, count: usize },
+    Zeno { t: f64, count: usize, unit: TimeUnit },
     /// The step size fell below what floating point can resolve.
-    StepTooSmall { t: f64, h: f64 },
+    StepTooSmall { t: f64, h: f64, unit: TimeUnit },
     /// More steps than allowed.
-    TooManySteps { t: f64, steps: usize },
+    TooManySteps { t: f64, steps: usize, unit: TimeUnit },
     /// The right-hand side or an event function produced NaN or infinity.
-    NonFinite { t: f64 },
+    NonFinite { t: f64, unit: TimeUnit },
     /// The iteration matrix of an implicit method stayed singular as the step was halved.
-    SingularMatrix { t: f64 },
+    SingularMatrix { t: f64, unit: TimeUnit },
+}
+
+/// The unit of the time `t` an integration failure reports: the model's own (as the solver sees
+/// it: dimensionless for paper 001's gas injector, seconds for the jet injector), or converted
+/// by the model with [`SolveError::in_time_unit`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum TimeUnit {
+    /// The model's time variable, whatever its unit.
+    #[default]
+    Model,
+    Seconds,
+    Milliseconds,
+}
+
+impl fmt::Display for TimeUnit {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            TimeUnit::Model => " (model time)",
+            TimeUnit::Seconds => " s",
+            TimeUnit::Milliseconds => " ms",
+        })
+    }
+}
+
+impl SolveError {
+    /// The same error with its time `t` (in the model's time variable) reported as `t * scale`
+    /// in `unit`; other errors unchanged.
+    pub fn in_time_unit(self, scale: f64, unit: TimeUnit) -> SolveError {
+        let conv = |t: f64| t * scale;
+        match self {
+            SolveError::Zeno { t, count, .. } => SolveError::Zeno { t: conv(t), count, unit },
+            SolveError::StepTooSmall { t, h, .. } => SolveError::StepTooSmall { t: conv(t), h: conv(h), unit },
+            SolveError::TooManySteps { t, steps, .. } => SolveError::TooManySteps { t: conv(t), steps, unit },
+            SolveError::NonFinite { t, .. } => SolveError::NonFinite { t: conv(t), unit },
+            SolveError::SingularMatrix { t, .. } => SolveError::SingularMatrix { t: conv(t), unit },
+            e @ SolveError::InvalidInput(_) => e,
+        }
+    }
 }
 
 impl fmt::Display for SolveError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             SolveError::InvalidInput(m) => write!(f, "{m}"),
-            SolveError::Zeno { t, count } => write!(
+            SolveError::Zeno { t, count, unit } => write!(
                 f,
-                "Zeno guard: {count} events within one instant at t = {t:.9e} s; the cascade was not resolved"
+                "Zeno guard: {count} events within one instant at t = {t:.9e}{unit}; the cascade was not resolved"
             ),
-            SolveError::StepTooSmall { t, h } => write!(f, "step size {h:.3e} too small at t = {t:.9e}"),
-            SolveError::TooManySteps { t, steps } => {
+            SolveError::StepTooSmall { t, h, unit } => write!(f, "step size {h:.3e}{unit} too small at t = {t:.9e}{unit}"),
+            SolveError::TooManySteps { t, steps, unit } => {
                 write!(
                     f,
-                    "more than {steps} steps (the step limit of one run) before t = {t:.9e}: the parameters make \
+                    "more than {steps} steps (the step limit of one run) before t = {t:.9e}{unit}: the parameters make \
                      the model too stiff for this integrator; check them, or loosen the tolerance"
                 )
             }
-            SolveError::NonFinite { t } => write!(f, "the state became NaN or infinite at t = {t:.9e}"),
-            SolveError::SingularMatrix { t } => {
-                write!(f, "the iteration matrix I / (h gamma) - df/dy is singular at t = {t:.9e}, also after halving the step")
+            SolveError::NonFinite { t, unit } => write!(f, "the state became NaN or infinite at t = {t:.9e}{unit}"),
+            SolveError::SingularMatrix { t, unit } => {
+                write!(f, "the iteration matrix I / (h gamma) - df/dy is singular at t = {t:.9e}{unit}, also after halving the step")
             }
         }
     }

@@ -2,7 +2,7 @@
 //! step-size bookkeeping around each controller (clamping onto a limit, rejection, growth).
 
 use super::Stats;
-use crate::error::SolveError;
+use crate::error::{SolveError, TimeUnit};
 use crate::hybrid::system::{State, System};
 
 /// sqrt(mean((v_i / sk_i)^2)), the error norm of Hairer's codes (dopri5.f, rodas.f).
@@ -62,7 +62,7 @@ pub(super) fn trial_step(h: f64, t: f64, t_limit: f64) -> Result<(f64, bool), So
     let clamped = h >= remaining;
     let h = if clamped { remaining } else { h };
     if !(h > 16.0 * f64::EPSILON * t.abs().max(1e-300)) {
-        return Err(SolveError::StepTooSmall { t, h });
+        return Err(SolveError::StepTooSmall { t, h, unit: TimeUnit::Model });
     }
     Ok((h, clamped))
 }
@@ -103,7 +103,7 @@ pub(super) fn accepted_proposal(h_new: f64, h: f64, h_proposed: f64, last_reject
 pub(super) fn rejected_proposal(h: f64, shrink: f64, err: f64, t: f64) -> Result<f64, SolveError> {
     let h = h / shrink;
     if !err.is_finite() && h < 1e-300 {
-        return Err(SolveError::NonFinite { t });
+        return Err(SolveError::NonFinite { t, unit: TimeUnit::Model });
     }
     Ok(h)
 }

@@ -8,7 +8,7 @@
 //! stage, so it costs nothing extra).
 
 use super::{Stats, Stepper};
-use crate::error::SolveError;
+use crate::error::{SolveError, TimeUnit};
 use crate::hybrid::system::{State, System};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -80,7 +80,7 @@ impl<const N: usize> Stepper<N> for FixedStep<N> {
         self.on_grid = if t1 == grid { Some((t1, n)) } else { None };
         let h = t1 - t;
         if !(h > 0.0) {
-            return Err(SolveError::StepTooSmall { t, h });
+            return Err(SolveError::StepTooSmall { t, h, unit: TimeUnit::Model });
         }
         let k1 = self.f0;
         let y1 = match self.kind {
@@ -94,7 +94,7 @@ impl<const N: usize> Stepper<N> for FixedStep<N> {
             }
         };
         if !y1.iter().all(|v| v.is_finite()) {
-            return Err(SolveError::NonFinite { t: t1 });
+            return Err(SolveError::NonFinite { t: t1, unit: TimeUnit::Model });
         }
         self.t_old = t;
         self.h_old = h;

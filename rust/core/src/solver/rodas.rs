@@ -29,7 +29,7 @@
 
 use super::adaptive::{accepted_proposal, initial_step, rejected_proposal, step_error, trial_step, StepLimits};
 use super::{Stats, Stepper};
-use crate::error::SolveError;
+use crate::error::{SolveError, TimeUnit};
 use crate::hybrid::system::{State, System};
 use nalgebra::SMatrix;
 
@@ -242,7 +242,7 @@ impl<const N: usize> Stepper<N> for Rodas<N> {
                 // rodas.f, label 80: halve the step, give up after five singular matrices.
                 singular += 1;
                 if singular >= MAX_SINGULAR {
-                    return Err(SolveError::SingularMatrix { t });
+                    return Err(SolveError::SingularMatrix { t, unit: TimeUnit::Model });
                 }
                 self.h = 0.5 * h;
                 self.last_rejected = true;

@@ -18,7 +18,7 @@ use super::model::GasInjector;
 use super::output::{EventRecord, Injection, Sample, Trajectory};
 use crate::hybrid::record::Recorder;
 use super::params::DimensionlessParams;
-use crate::error::{check_range, SolveError};
+use crate::error::{check_range, SolveError, TimeUnit};
 use crate::solver::{integrate, Method, Options, Solution};
 use crate::hybrid::system::{EventCtx, EventOutcome, NoObserver, Observer, State, System};
 use rayon::prelude::*;
@@ -214,6 +214,11 @@ fn check_pulse_ms(name: &str, t: f64) -> Result<f64, SolveError> {
     }
 }
 
+/// An integration failure with its time in ms (the model's time is `tpm` units per ms).
+fn in_ms(tpm: f64) -> impl Fn(SolveError) -> SolveError {
+    move |e| e.in_time_unit(1.0 / tpm, TimeUnit::Milliseconds)
+}
+
 fn horizon_error(horizon_ms: f64) -> SolveError {
     SolveError::InvalidInput(format!(
         "the needle did not come to rest on the seat within closing_horizon_ms = {horizon_ms} ms after the pulse end; raise closing_horizon_ms (the closing bounces may not end, e.g. xi near 1 without damping or friction, or friction g4 holds the needle open because it exceeds the closing force of spring and gas)"
@@ -369,9 +374,9 @@ pub fn simulate<const N: usize, S: PulsedInjector<N>>(
     let y0 = sys.initial_state();
     rec.start(0.0, &y0);
     let (t_end, y_end, stats) = if t_pulse > 0.0 {
-        run_pulse(&mut sys, t_pulse, cfg, method, &mut rec)?
+        run_pulse(&mut sys, t_pulse, cfg, method, &mut rec).map_err(in_ms(tpm))?
     } else {
-        close(&mut sys, 0.0, y0, cfg, method, &mut rec)?
+        close(&mut sys, 0.0, y0, cfg, method, &mut rec).map_err(in_ms(tpm))?
     };
     rec.finish(&y_end);
     let mut trajectory = Trajectory::default();
@@ -423,10 +428,10 @@ pub fn injected_mass_mg<const N: usize, S: PulsedInjector<N>>(
     let y0 = sys.initial_state();
     let t_pulse = injection_time_ms * tpm;
     if t_pulse == 0.0 {
-        let (_, y, _) = close(&mut sys, 0.0, y0, cfg, method, &mut NoObserver)?;
+        let (_, y, _) = close(&mut sys, 0.0, y0, cfg, method, &mut NoObserver).map_err(in_ms(tpm))?;
         return Ok(sys.mass_kg(&y) * 1e6);
     }
-    let (_, y, _) = run_pulse(&mut sys, t_pulse, cfg, method, &mut NoObserver)?;
+    let (_, y, _) = run_pulse(&mut sys, t_pulse, cfg, method, &mut NoObserver).map_err(in_ms(tpm))?;
     Ok(sys.mass_kg(&y) * 1e6)
 }
 
@@ -511,7 +516,7 @@ pub fn chart<const N: usize, S: PulsedInjector<N>>(
     if first_positive < times.len() {
         let t_last = times[times.len() - 1];
         let mut cp = Checkpointed { inner: &mut opening, times: &times[first_positive..], next: 0, snaps: Vec::new() };
-        let sol = integrate(&mut cp, 0.0, y0, t_last, method, &cfg.options, &mut NoObserver)?;
+        let sol = integrate(&mut cp, 0.0, y0, t_last, method, &cfg.options, &mut NoObserver).map_err(in_ms(tpm))?;
         let mut taken = std::mem::take(&mut cp.snaps);
         let missing = cp.times.len() - cp.next;
         drop(cp);
@@ -525,7 +530,7 @@ pub fn chart<const N: usize, S: PulsedInjector<N>>(
     let close_one = |snap: &(f64, State<N>, S)| -> Result<f64, SolveError> {
         let (t, y, ref sys) = *snap;
         let mut sys = sys.clone();
-        let (_, y_end, _) = close(&mut sys, t, y, cfg, method, &mut NoObserver)?;
+        let (_, y_end, _) = close(&mut sys, t, y, cfg, method, &mut NoObserver).map_err(in_ms(tpm))?;
         Ok(sys.mass_kg(&y_end) * 1e6)
     };
     let masses: Vec<Result<f64, SolveError>> =

@@ -16,6 +16,7 @@ use super::quadrature::{integrate, GL3};
 use super::state::{JetState, JetVars, CURRENT, DELIVERED, JET_N, PRESSURE, SCALE, TIP_POS, TIP_VEL};
 use crate::error::{short, SolveError};
 use crate::hybrid::record::Recorder;
+use crate::error::TimeUnit;
 use crate::solver::{integrate as solve, Method, Options, Stats};
 use crate::hybrid::system::{Observer, State};
 
@@ -480,7 +481,8 @@ pub fn simulate(model: &JetInjector, opts: &SimOptions) -> Result<JetShot, Solve
         audit: opts.energy_audit.then(|| EnergyAudit::new(model)),
     };
     obs.rec.start(0.0, &y0);
-    let sol = solve(&mut sys, 0.0, y0, opts.t_end_s, opts.method, &opts.solver, &mut obs)?;
+    let sol = solve(&mut sys, 0.0, y0, opts.t_end_s, opts.method, &opts.solver, &mut obs)
+        .map_err(|e| e.in_time_unit(1.0, TimeUnit::Seconds))?;
     let stopped_early = sol.stopped_by_event && sol.t < opts.t_end_s;
 
     let mut summary = obs.acc.s;
