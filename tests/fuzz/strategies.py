@@ -47,14 +47,13 @@ def _log_or_linear(lo: float, hi: float) -> st.SearchStrategy:
 def _left_alone(model: str) -> dict:
     """Where the fuzz does not draw, because a known failure there belongs to another change
     (tests/fuzz/README.md): parameter -> (lowest, highest) drawn value (None: the range's own).
-    Gas: xi near 1 (the Zeno guard at high restitution, issue 12 item 3); the lags between 0 and
-    their stiff floor, which the gas model runs as states ("step size too small"; its
-    predictions interpolate there). The jet takes its whole ranges."""
+    Gas: the lags between 0 and their stiff floor, which the gas model runs as states ("step
+    size too small"; its predictions interpolate there). The jet takes its whole ranges."""
     if registry.kind(model).name != "gas_injector":
         return {}
     from jetcore.models.gas.problem import GasProblem
 
-    return {"xi": (None, 0.9), **{name: (floor, None) for name, floor in GasProblem.stiff_floors.items()}}
+    return {name: (floor, None) for name, floor in GasProblem.stiff_floors.items()}
 
 
 def _drawn(model: str, name: str, lo: float, hi: float) -> tuple:

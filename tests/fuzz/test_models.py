@@ -11,7 +11,7 @@ to the end of the run, every array and summary value finite, and the energy bala
 """
 
 import numpy as np
-from hypothesis import event, given, settings
+from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 
 from fuzz.strategies import effect_params, examples, plausible_params
@@ -44,6 +44,40 @@ def test_gas_runs_keep_their_invariants(params, effects, pulse_ms, pressure_bar,
         assert mass.min() >= 0.0 and np.all(np.diff(mass) >= 0.0), np.diff(mass).min()
     assert np.isfinite(run.injected_mass_mg) and run.injected_mass_mg >= 0.0
     assert np.all(np.isfinite(chart)) and np.all(chart >= 0.0), chart
+
+
+@settings(max_examples=examples(40))
+@example(params={"g2_minus": 11.8155, "g3": 2.2364, "g4": 1.1709, "i_g": 0.646, "omega_n_rad_s": 1104.5075,
+                 "ambient_pressure_pa": 69168.6209}, xi=0.969, effects={}, pulse_ms=2.85, pressure_bar=12.5)  # issue 12
+@given(params=plausible_params("gas"), xi=st.floats(0.8, 0.999), effects=effect_params("gas"),
+       pulse_ms=st.floats(0.2, 8.0), pressure_bar=st.floats(2.0, 20.0))
+def test_gas_high_restitution_cascades_end_at_rest(params, xi, effects, pulse_ms, pressure_bar):
+    """Issue 12 item 3: a bounce cascade at any restitution below 1 ends at its accumulation point
+    (docs/numerics.md, "The end of a bounce cascade") with every integrator and both closing
+    paths: never a RuntimeError (the Zeno guard), the needle at rest on the seat at the end, the
+    mass finite and non-decreasing. (A seat restitution xi + xi_seat_delta outside [0, 1) is
+    refused by the model; such a draw keeps xi alone.)"""
+    if not 0.0 <= xi + effects.get("xi_seat_delta", 0.0) < 1.0:
+        effects = {k: v for k, v in effects.items() if k != "xi_seat_delta"}
+    try:
+        model = GasInjector.from_dimensionless(effects=effects, **{**params, "xi": xi})
+        runs = [model.simulate(pulse_ms, pressure_bar, integrator=integrator, closing=closing)
+                for integrator in ("euler", "rk4", "dopri5", "rodas") for closing in ("analytic", "numerical")]
+    except ValueError as err:
+        refused(err)
+        return
+    event("ran")
+    for run in runs:
+        # The run ends where the needle is closed for good: at rest on the seat (whatever event
+        # that was: the rest itself, the pulse end, a branch switch, the lagged force's peak).
+        assert run.lift[-1] == 0.0, run.events["label"][-5:]
+        assert np.all(np.isfinite(run.mass_mg)) and run.mass_mg.min() >= 0.0
+        # Non-decreasing up to rounding: RODAS's linear solves round the increments of the mass
+        # over the cascade's micro-bounces (lift ~1e-13) to a few ulp either way (measured: -2 ulp
+        # for issue 12's set); the explicit methods and the closed form add non-negative terms.
+        ulp = np.spacing(run.mass_mg.max())
+        assert np.all(np.diff(run.mass_mg) >= -4.0 * ulp), np.diff(run.mass_mg).min() / ulp
+        assert np.isfinite(run.injected_mass_mg) and run.injected_mass_mg == run.mass_mg[-1]
 
 
 @settings(max_examples=examples(30))

@@ -270,21 +270,32 @@ fn time_events_are_hit_exactly() {
 }
 
 #[test]
-fn a_cascade_without_a_rest_rule_still_ends_at_the_accumulation_time() {
-    // rest_speed = 0: the cascade runs until the flights drop below what the event layer can
-    // resolve, then the ball rests just before T_inf = t1 (1 + e) / (1 - e), never falling through.
-    let p = OscillatorParams { force: -G, lower: Some(0.0), e_lower: 0.5, rest_speed: 0.0, ..Default::default() };
-    for method in [Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, Method::Rodas { rtol: 1e-10, atol: 1e-12 }] {
-        let mut sys = Oscillator::new(p, 1.0, 0.0).unwrap();
-        let mut log = Log { min_x: 1.0, max_x: 1.0, ..Default::default() };
-        integrate(&mut sys, 0.0, State::<2>::new(1.0, 0.0), 10.0, method, &Options::default(), &mut log).unwrap();
-        let t_inf = (2.0 / G).sqrt() * 3.0;
-        let rest = log.events.iter().find(|ev| ev.1 == "rest_lower").expect("rests");
-        // It rests once the next flight is shorter than 100 event time resolutions (1e-12 x 10 s):
-        // the remaining flights add up to less than that over (1 - e).
-        let remaining_bound = 100.0 * 1e-12 * 10.0 / (1.0 - 0.5);
-        assert!(rest.0 <= t_inf + 1e-12 && t_inf - rest.0 < remaining_bound, "{method:?}: {} vs {t_inf}", rest.0);
-        assert!(log.min_x >= -1e-15, "{method:?}: {}", log.min_x);
+fn a_cascade_without_a_rest_rule_ends_at_its_accumulation_point() {
+    // rest_speed = 0: the cascade runs until the first leg of the next flight is shorter than one
+    // instant of the driver (1e3 event resolutions of 1e-12 x the run's span); the rest of it is summed in
+    // closed form (paper 001 eq. 12: flights shrink by e per impact), and the ball rests at the
+    // impact that begins it, the accumulation point T_inf = t1 (1 + e) / (1 - e) that far ahead.
+    for e in [0.5, 0.9, 0.99] {
+        let p = OscillatorParams { force: -G, lower: Some(0.0), e_lower: e, rest_speed: 0.0, ..Default::default() };
+        for method in [Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, Method::Rodas { rtol: 1e-10, atol: 1e-12 }, Method::Rk4 { dt: 1e-3 }] {
+            let mut sys = Oscillator::new(p, 1.0, 0.0).unwrap();
+            let mut log = Log { min_x: 1.0, max_x: 1.0, ..Default::default() };
+            let t_inf = (2.0 / G).sqrt() * (1.0 + e) / (1.0 - e);
+            integrate(&mut sys, 0.0, State::<2>::new(1.0, 0.0), 2.0 * t_inf, method, &Options::default(), &mut log).unwrap();
+            let rest = log.events.iter().find(|ev| ev.1 == "rest_lower").expect("rests");
+            let c = sys.contact.cascade.expect("the rest of the cascade is summed");
+            let t_acc = rest.0 + c.duration;
+            // The summed tail is exact (hybrid::contact's tests: 1e-12); what is integrated is
+            // not quite: each impact is located up to one event resolution (1e-12 x the span) early,
+            // which shortens that flight and, through the slower rebound, the rest of the
+            // cascade: up to (1 + e) / (1 - e) resolutions per impact.
+            let impacts = log.events.iter().filter(|ev| ev.1 == "impact_lower").count() as f64;
+            let tol = (impacts + 1.0) * 1e-12 * 2.0 * t_inf * (1.0 + e) / (1.0 - e);
+            assert!((t_acc - t_inf).abs() < tol, "{method:?}, e = {e}: {t_acc} vs {t_inf} ({:e})", t_acc - t_inf);
+            assert!(c.ratio == e, "{}", c.ratio);
+            assert!(log.min_x >= -1e-15, "{method:?}: {}", log.min_x);
+            assert_eq!(sys.contact.motion, Motion::Resting(jetcore_core::hybrid::contact::Stop::Lower));
+        }
     }
 }
 
@@ -316,7 +327,7 @@ fn too_many_events_at_one_instant_is_a_zeno_error_not_a_hang() {
         let mut sys = PingPong { mode: 0 };
         let r = integrate(&mut sys, 0.0, State::<2>::new(1.0, 0.0), 10.0, method, &Options::default(), &mut NoObserver);
         match r {
-            Err(SolveError::Zeno { t, count }) => {
+            Err(SolveError::Zeno { t, count, .. }) => {
                 assert!((t - 1.0).abs() < 1e-9);
                 assert!(count > Options::default().max_events_per_instant);
             }

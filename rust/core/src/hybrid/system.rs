@@ -43,8 +43,19 @@ pub struct EventCtx {
     /// The fixed step of a fixed-step method; `None` for the adaptive DOPRI5 and RODAS.
     pub fixed_step: Option<f64>,
     /// The time resolution of event location at this instant: two events closer than this
-    /// cannot be told apart (a flight shorter than it is a Zeno cascade's tail).
+    /// cannot be told apart; [`crate::hybrid::contact::INSTANT_RESOLUTIONS`] of it make one
+    /// instant of the Zeno guard (a flight shorter than that is a Zeno cascade's tail).
     pub time_resolution: f64,
+    /// The method is first order (explicit Euler): a fixed step drifts the energy of a flight by
+    /// O(h), which a cascade's rest rule must outrun (docs/numerics.md, "Contact mechanics").
+    pub first_order: bool,
+}
+
+impl EventCtx {
+    /// The context of an exact (closed-form) driver at time resolution `time_resolution`.
+    pub fn exact(time_resolution: f64) -> Self {
+        EventCtx { fixed_step: None, time_resolution, first_order: false }
+    }
 }
 
 /// What happened at an event.

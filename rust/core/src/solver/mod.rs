@@ -10,7 +10,8 @@ pub mod dopri5;
 pub mod fixed;
 pub mod rodas;
 
-use crate::error::{check_positive, check_range, short, SolveError};
+use crate::error::{check_positive, check_range, short, SolveError, TimeUnit};
+use crate::hybrid::contact::INSTANT_RESOLUTIONS;
 use crate::hybrid::events::{locate, EventMemory};
 use crate::hybrid::system::{Direction, EventCtx, Observer, State, System};
 use dopri5::Dopri5;
@@ -39,7 +40,8 @@ pub struct Options {
     pub event_samples: usize,
     /// Relative time tolerance of event location (times the time scale of the run).
     pub event_tol: f64,
-    /// Events within `event_tol` of each other that count as one instant for the Zeno guard.
+    /// The Zeno guard: more events than this within one instant (each within
+    /// [`INSTANT_RESOLUTIONS`] event resolutions of the one before) is an error.
     pub max_events_per_instant: usize,
     /// Upper bound on accepted steps.
     pub max_steps: usize,
@@ -221,7 +223,7 @@ fn run<const N: usize, S: System<N>, O: Observer<N>, St: Stepper<N>>(
     obs: &mut O,
 ) -> Result<Solution<N>, SolveError> {
     let mut d = Driver {
-        ctx: EventCtx { fixed_step: method.fixed_step(), time_resolution: 0.0 },
+        ctx: EventCtx { fixed_step: method.fixed_step(), time_resolution: 0.0, first_order: matches!(method, Method::Euler { .. }) },
         opts: *opts,
         clock: EventClock::new(opts, t0, t_end),
         memory: EventMemory::default(),
@@ -241,7 +243,7 @@ fn run<const N: usize, S: System<N>, O: Observer<N>, St: Stepper<N>>(
     while t < t_end {
         steps += 1;
         if steps > opts.max_steps {
-            return Err(SolveError::TooManySteps { t, steps: opts.max_steps });
+            return Err(SolveError::TooManySteps { t, steps: opts.max_steps, unit: TimeUnit::Model });
         }
         let time_event = sys.next_time_event(t).filter(|&te| te > t && te <= t_end);
         let t_limit = time_event.unwrap_or(t_end);
@@ -269,7 +271,7 @@ fn run<const N: usize, S: System<N>, O: Observer<N>, St: Stepper<N>>(
                 for k in 0..n_ev {
                     let (gb, dir) = sys.event(k, tb, &yb);
                     if !gb.is_finite() {
-                        return Err(SolveError::NonFinite { t: tb });
+                        return Err(SolveError::NonFinite { t: tb, unit: TimeUnit::Model });
                     }
                     if let Some(ga) = d.memory.sample(k, dir, gb) {
                         let tol = opts.event_tol * d.time_scale(tb);
@@ -372,10 +374,10 @@ impl EventClock {
     /// Count one event and run the Zeno guard: too many events at one instant is an error.
     pub fn count(&mut self, t: f64) -> Result<(), SolveError> {
         self.n_events += 1;
-        if t - self.last_event_t <= 1e3 * self.event_tol * self.time_scale(t) {
+        if t - self.last_event_t <= INSTANT_RESOLUTIONS * self.time_resolution(t) {
             self.same_instant += 1;
             if self.same_instant > self.max_events_per_instant {
-                return Err(SolveError::Zeno { t, count: self.same_instant });
+                return Err(SolveError::Zeno { t, count: self.same_instant, unit: TimeUnit::Model });
             }
         } else {
             self.same_instant = 1;

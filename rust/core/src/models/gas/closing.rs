@@ -43,8 +43,10 @@
 //!
 //! Rules. Every event is applied by the model's own `apply_event` (the same code as on the
 //! numerical path): impact restitution X'+ = -sqrt(xi) X'- per stop (eq. 12, `xi_seat_delta` at
-//! the seat), rest when the rebound is slower than `REST_SPEED` (or its flight shorter than 100
-//! event resolutions; the closed form is exact, so the fixed-step rule of explicit Euler does not
+//! the seat), rest when the rebound is slower than `REST_SPEED` or the next flight's first leg
+//! shorter than one instant of the Zeno guard, with the rest of the cascade summed in closed form
+//! (`hybrid::contact::Cascade`; the closed form is exact, so the fixed-step rules of RK4 and
+//! explicit Euler do not
 //! apply here), Karnopp stick at X' = 0 while |F| <= g4, resting on the lift stop while
 //! F >= -g4 (docs/models/gas.md, "Equations"), the closed-seat release (eq. 17: on the seat
 //! min(F_em - F_em(I0), F_net - g4) > 0, which a decaying current or a lagged force may still
@@ -224,7 +226,7 @@ fn run<O: Observer<6>>(
         stats.n_steps += 1;
         stats.n_accepted += 1;
         clock.count(t_ev)?;
-        let ctx = EventCtx { fixed_step: None, time_resolution: clock.time_resolution(t_ev) };
+        let ctx = EventCtx::exact(clock.time_resolution(t_ev));
         let before = y;
         let out = sys.apply_event(k, t_ev, &mut y, &ctx);
         obs.event(t_ev, out.label, &before, &y);
@@ -297,7 +299,7 @@ fn run_driven<O: Observer<6>>(
                 stats.n_steps += 1;
                 stats.n_accepted += 1;
                 clock.count(t_ev)?;
-                let ctx = EventCtx { fixed_step: None, time_resolution: clock.time_resolution(t_ev) };
+                let ctx = EventCtx::exact(clock.time_resolution(t_ev));
                 let before = y;
                 let out = sys.apply_event(k, t_ev, &mut y, &ctx);
                 seg.obs.event(t_ev, out.label, &before, &y);

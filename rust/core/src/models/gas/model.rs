@@ -13,7 +13,9 @@
 //! - current with the supply on, eq. 13: I' = (1 - I - (l1 + l2 I) X') / Theta;
 //! - branches "-" (I < I_g) and "+" (I >= I_g) of Fig. 7; the switch is an event both ways;
 //! - impacts at X = 0 and X = 1, eq. 12: X'+ = -sqrt(xi) X'- ([`crate::hybrid::contact::Contact`] with a
-//!   rest speed of [`REST_SPEED`] and the fixed-step rest rule of [`REST_STEPS`] steps);
+//!   rest speed of [`REST_SPEED`] and the fixed-step rest rule of [`REST_STEPS`] steps); a cascade
+//!   the method no longer resolves rests with its remaining bounces summed in closed form, their
+//!   flow on the seat added to Q (docs/numerics.md, "The end of a bounce cascade");
 //! - Coulomb friction g4 with stick-slip (Contact's Karnopp machine);
 //! - closed-seat hold (section 3.1 and eq. 17): on the seat the release margin is
 //!   min(F_em - F_em(I0), F_net - g4), I0 = i0(p) / (V/R);
@@ -562,6 +564,17 @@ impl GasInjector {
         }
     }
 
+    /// d a / d X at the seat, times Pi: the flow per unit lift of a needle just off the seat
+    /// (a(X) = X or X / (1 - s) there, times a user-defined factor).
+    fn area_slope(&self, t: f64, y: &State<6>) -> f64 {
+        let gain = if self.c.saturating { self.c.area_gain } else { 1.0 };
+        let factor = match &self.extra {
+            Some(extra) => extra.flow_area_factor(t, y, &self.inputs(y, self.supply_on)).max(0.0),
+            None => 1.0,
+        };
+        gain * factor * self.pressure_ratio_factor(y)
+    }
+
     /// After a reset that changed the forces (branch switch, pulse end), put the body in the mode
     /// the new forces demand: an event function that already has the "wrong" sign would never
     /// see its crossing.
@@ -648,6 +661,14 @@ impl GasInjector {
         let raw = self.contact.apply(k, &mut x, &mut v, &f, ctx);
         y[idx::LIFT] = x;
         y[idx::VELOCITY] = v;
+        if let Some(c) = self.contact.cascade.filter(|c| c.stop == Stop::Lower) {
+            // The needle rests on the seat from the impact that begins an unresolved cascade; the
+            // flow of its remaining bounces (eq. 16: a(X) = X, or X / (1 - s), times Pi) is their
+            // excursion from the seat (docs/numerics.md, "Contact mechanics"). On the lift stop
+            // the rest overstates the flow by at most the excursion (a(X) <= a(1) = 1); it is not
+            // taken back, so that the mass never decreases.
+            y[idx::FLOW_INTEGRAL] += self.area_slope(t, y) * c.excursion;
+        }
         self.rebounding = matches!(raw, "impact_lower" | "impact_upper");
         match raw {
             "impact_lower" => "impact_seat",

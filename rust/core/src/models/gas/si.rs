@@ -181,6 +181,10 @@ impl System<4> for GasInjectorSi {
             let label = self.contact.apply(k, &mut x, &mut v, &f, ctx);
             y[0] = x;
             y[1] = v;
+            if let Some(c) = self.contact.cascade.filter(|c| c.stop == Stop::Lower) {
+                // The flow of the cascade's remaining bounces, as in the dimensionless model.
+                y[3] += self.mdot_full / self.p.x_max * c.excursion;
+            }
             if label == "release_lower" {
                 self.left_seat = true;
             }

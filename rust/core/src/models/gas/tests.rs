@@ -787,3 +787,37 @@ fn a_cascade_that_never_ends_is_an_error_not_a_hang() {
     let e = injected_mass_mg(&m, 5.0, &cfg).unwrap_err();
     assert!(e.to_string().contains("closing_horizon_ms") || matches!(e, SolveError::Zeno { .. }), "{e}");
 }
+
+/// Issue 12's high-restitution set (xi = 0.969, friction g4 = 1.17): after the pulse the needle
+/// bounces on the seat ~300 times, each flight reversing at its apex (friction), shrinking by
+/// r = sqrt(xi) sqrt((F - g4) / (F + g4)) = 0.956 per impact. Every method and closing path ends it at its
+/// accumulation point: no Zeno error, at rest on the seat.
+#[test]
+fn a_high_restitution_cascade_ends_at_rest_with_every_method() {
+    let mut d = DimensionlessParams::paper();
+    d.minus.g2 = 11.8155;
+    (d.g3, d.g4, d.xi, d.i_g) = (2.2364, 1.1709, 0.969, 0.646);
+    d.scales.omega_n = 1104.5075;
+    d.conditions.ambient_pressure = 69168.6209;
+    let m = GasInjector::new(&d, &GasEffects::none(), 12.5 * BAR).unwrap();
+    let run = |method: Method, closing: Closing| {
+        let cfg = RunConfig { closing, ..RunConfig::with_method(method) };
+        let inj = simulate(&m, 2.85, &[], &cfg).unwrap_or_else(|e| panic!("{method:?} {closing:?}: {e}"));
+        assert_eq!(inj.events.last().map(|e| e.label), Some("rest_seat"), "{method:?} {closing:?}");
+        inj.mass_mg
+    };
+    let reference = run(Method::Dopri5 { rtol: 1e-10, atol: 1e-10 }, Closing::Analytic);
+    for method in [Method::Dopri5 { rtol: 1e-8, atol: 1e-8 }, Method::Rodas { rtol: 1e-8, atol: 1e-8 }, Method::Rk4 { dt: 1.0 / 3200.0 }] {
+        for closing in [Closing::Analytic, Closing::Numerical] {
+            let mass = run(method, closing);
+            assert!((mass - reference).abs() < 2e-6, "{method:?} {closing:?}: {mass} vs {reference}");
+        }
+    }
+    // Explicit Euler (its own rest rule: its drift of the landing speed, about a step's worth of
+    // deceleration per flight, against the cascade's loss) converges to it with order one.
+    let errors: Vec<f64> = [1.0 / 3200.0, 1.0 / 6400.0, 1.0 / 12800.0]
+        .iter()
+        .map(|&dt| (run(Method::Euler { dt }, Closing::Numerical) - reference).abs())
+        .collect();
+    assert!(errors[1] < 0.6 * errors[0] && errors[2] < 0.6 * errors[1], "{errors:?}");
+}
