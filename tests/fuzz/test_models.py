@@ -74,9 +74,11 @@ def test_gas_high_restitution_cascades_end_at_rest(params, xi, effects, pulse_ms
         assert np.all(np.isfinite(run.mass_mg)) and run.mass_mg.min() >= 0.0
         # Non-decreasing up to rounding: RODAS's linear solves round the increments of the mass
         # over the cascade's micro-bounces (lift ~1e-13) to a few ulp either way (measured: -2 ulp
-        # for issue 12's set); the explicit methods and the closed form add non-negative terms.
-        ulp = np.spacing(run.mass_mg.max())
-        assert np.all(np.diff(run.mass_mg) >= -4.0 * ulp), np.diff(run.mass_mg).min() / ulp
+        # for issue 12's set; -2.5e-11 of the mass on a needle that barely opens, rail_compliance
+        # = 1, in the long run); the explicit methods and the closed form add non-negative terms.
+        # Allowed: 4 ulp, or 1e-10 of the mass (two orders below the runs' rtol 1e-8).
+        allowed = max(4.0 * np.spacing(run.mass_mg.max()), 1e-10 * run.mass_mg.max())
+        assert np.all(np.diff(run.mass_mg) >= -allowed), (np.diff(run.mass_mg).min(), allowed)
         assert np.isfinite(run.injected_mass_mg) and run.injected_mass_mg == run.mass_mg[-1]
 
 
