@@ -8,7 +8,7 @@ from __future__ import annotations
 import os
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from typing import Callable, Optional, Sequence
+from typing import Callable, ClassVar, Optional, Sequence
 
 import numpy as np
 
@@ -17,6 +17,7 @@ from jetcore.diagnose import nuisance as nz
 from jetcore.diagnose import selection as sel
 from jetcore.diagnose.candidates import candidates as list_candidates
 from jetcore.diagnose.discriminate import discriminating_experiment
+from jetcore.diagnose.fitinfo import fit_info
 from jetcore.diagnose.noise import estimate_noise, with_std
 from jetcore.diagnose.regions import region_dicts, residual_analysis
 from jetcore.diagnose.screen import ScoreResult, score_test, screen_all
@@ -25,15 +26,19 @@ from jetcore.fit.compare import check_data
 from jetcore.fit.engine import FitResult
 from jetcore.fit.staged import smooth_part
 from jetcore.fit.parameters import Parameter
+from jetcore.progress import with_progress
+from jetcore.report.reader import ReaderViews
 
 __all__ = ["Diagnosis", "diagnose"]
 
 
 @dataclass
-class Diagnosis:
+class Diagnosis(ReaderViews):
     """A diagnosis: ``baseline`` (the base fit's statistics, regions, parameters), ``ranking``
     (every candidate with its screen, score test and refit, best first), ``verdict`` (see
     docs/diagnosis.md), and the objects behind them (``base_fit``, ``refits``, ``problem``)."""
+
+    REPORT_KIND: ClassVar[str] = "diagnosis"
 
     baseline: dict
     ranking: list = field(default_factory=list)
@@ -46,8 +51,11 @@ class Diagnosis:
     residuals: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        """The JSON contract of ``jetcore diagnose --json``: baseline, ranking, verdict."""
-        return json_safe({"baseline": self.baseline, "ranking": self.ranking, "verdict": self.verdict})
+        """The JSON contract of ``jetcore diagnose --json``: baseline (with the base fit's
+        ``stderr``, ``unidentifiable``, ``correlation``, ``rms_unit``: :mod:`.fitinfo`), ranking,
+        verdict."""
+        baseline = self.baseline | fit_info(self.base_fit, self.base_free, self.problem)
+        return json_safe({"baseline": baseline, "ranking": self.ranking, "verdict": self.verdict})
 
 
 def in_parallel(tasks: Sequence[Callable], progress: Callable[[int, int], None]) -> list:
@@ -63,6 +71,7 @@ def in_parallel(tasks: Sequence[Callable], progress: Callable[[int, int], None])
     return out
 
 
+@with_progress("stages", "diagnose")
 def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optional[Sequence[str]] = None,
              free: Optional[Sequence[Parameter]] = None, custom: Sequence = (), releases: bool = True,
              alpha: float = ALPHA, progress: Optional[Callable[[str], None]] = None,
@@ -95,7 +104,8 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
         say(f"  and staged: first on the smooth part of the data ({len(smooth.observed)} observations)")
     base = sel.fit_base(problem, base_free, smooth)
     base_problem = problem.with_values(dict(zip(base.names, base.values)))
-    anchors = sel.anchors(base_problem, base, base_free, problem.initial([p.name for p in base_free]))
+    own = dict(zip([p.name for p in base_free], problem.initial([p.name for p in base_free])))
+    anchors = sel.anchors(base_problem, base, base_free, list(own.values()))
 
     say(f"screening {len(cands)} candidates ({sum(c.is_release for c in cands)} released parameters) "
         "at their trial sizes")
@@ -137,18 +147,35 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
         together = nuisance[0]
         if len(released) > 1:
             c = nz.combined(None, released)
-            r, prob = nz.fit_with_releases(base_problem, base_free, nuisance, c)
+            r, prob = nz.fit_with_releases(base_problem, base_free, nuisance, c, own)
             together = refits[c.name] = sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_base, c.params))
             sel.adjust([r for r in refits.values() if r.against is None])
         on_releases = (together.name, together.chi2, together.n_params)
         effects = [c for c in order if not c.is_release]
         combined = [nz.combined(e, released) for e in effects]
-        done = in_parallel([lambda e=e, c=c: nz.fit_with_releases(base_problem, base_free, [refits[e.name]] + nuisance, c)
+        joint = together if len(released) > 1 else None
+        done = in_parallel([lambda e=e, c=c: nz.fit_with_releases(base_problem, base_free, [refits[e.name]] + nuisance, c,
+                                                                  own, joint)
                             for e, c in zip(effects, combined)], lambda k, n: say(f"refitted {k}/{n}"))
         combos = [sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_releases, e.params))
                   for e, c, (r, prob) in zip(effects, combined, done)]
         sel.adjust(combos)
         refits |= {r.name: r for r in combos}
+        # An effect that a release mimics, fitted with the other releases (with one release, its
+        # single refit is that already): tested against the base, a rival of the releases alone.
+        scale = problem.std if problem.std is not None else np.sqrt(sigma2)
+        swaps = [(e, nz.mimic(refits[e.name], nuisance, base.predicted, scale)) for e in effects] if len(released) > 1 else []
+        swaps = [(e, m) for e, m in swaps if m is not None]
+        if swaps:
+            say(f"refitting {', '.join(e.name for e, _ in swaps)} with the releases that do not mimic it")
+            others = [[n for n in nuisance if n is not m] for _, m in swaps]
+            swapped = [nz.combined(e, [n.candidate for n in rest]) for (e, _), rest in zip(swaps, others)]
+            done = in_parallel([lambda e=e, c=c, rest=rest: nz.fit_with_releases(base_problem, base_free, [refits[e.name]] + rest,
+                                                                                 c, own)
+                                for (e, _), c, rest in zip(swaps, swapped, others)], lambda k, n: None)
+            refits |= {c.name: sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_base, c.params))
+                       for c, (r, prob) in zip(swapped, done)}
+            sel.adjust([r for r in refits.values() if r.against is None])
     verdict = sel.verdict(res, base_chi2, base_aic, list(refits.values()), noise, units, alpha)
     if verdict["ambiguous"]:
         rivals = {e["name"]: refits[e["model"]] for e in verdict["ambiguous"][:2]}
