@@ -107,9 +107,10 @@ def test_jet_shots_keep_their_invariants(params, effects, voltage, duration_ms, 
     assert abs(e["residual_J"]) <= 1e-6 * max(e["electrical_input_J"], 1e-9) + 1e-12, e
 
 
-#: The creep reduction's agreement with the full band (docs/numerics.md, "Stiffness"): its
-#: position error is ~v_e m_p / c per band entry, below 3e-7 m by the creep floor; 1e-3 mm is
-#: 20 times below the 0.02 mm bench noise.
+#: The creep reduction's agreement with the full band (docs/numerics.md, "Stiffness"): positions
+#: differ by (1-3) v_e m_p / c, at most ~9e-4 mm (3 v_e x 6e-6 s at the largest plausible
+#: v_e = 0.05 m/s; measured at most 3.1e-4 mm over 48 sets); 1e-3 mm is 20 times below the
+#: 0.02 mm bench noise.
 CREEP_POSITION_TOL_MM = 1e-3
 
 
