@@ -73,9 +73,10 @@ def fit_with_releases(problem, base_free, parts: Sequence[Refit], candidate: Can
     lower cost counts. Returns (fit, start problem).
 
     - Near the fits made so far: at ``joint`` (the releases' fit together, when there are
-      several; the candidate nests it) with the effect at its own single refit's size
-      (``parts[0]``), else at the best of ``parts`` (the single refits) with the other parts at
-      their null values (the model nests each part).
+      several), else at the best of ``parts`` (the single refits), the other parameters at their
+      null values: the candidate nests that fit, so it can only improve on it. (A start at the
+      joint fit with the effect at its single refit's size, which absorbed the releases' part
+      too, measured worse than the releases alone: jet orifice_discharge seed 1.)
     - At the model's ``own`` values of the base set, the releases at their null values (the
       model's) and the effect at its single refit's size: the base fit and the refits started
       from it may have bent the base parameters far along a valley of the cost (the jet's
@@ -87,8 +88,7 @@ def fit_with_releases(problem, base_free, parts: Sequence[Refit], candidate: Can
     effect = {n: v for n, v in parts[0].fit.params.items() if n in parts[0].candidate.param_names} \
         if not parts[0].candidate.is_release else {}
     near = joint if joint is not None else min(parts, key=lambda r: r.fit.cost)
-    starts = [nulls | {n: v for n, v in near.fit.params.items() if n in names | set(near.candidate.param_names)}
-              | (effect if joint is not None else {}),
+    starts = [nulls | {n: v for n, v in near.fit.params.items() if n in names | set(near.candidate.param_names)},
               nulls | {n: v for n, v in own.items() if n in names} | effect]
     free = list(base_free) + candidate.free()
     best = None
