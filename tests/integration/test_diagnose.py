@@ -72,11 +72,15 @@ def test_a_released_fixed_parameter_explains_a_misfit_and_no_effect_is_claimed()
     v = d.verdict
     assert not d.baseline["adequate"]
     assert v["missing_effect"] is None and not v["ambiguous"], v["message"]
-    (change,) = v["parameter_changes"]
-    assert set(change) == {"name", "unit", "default", "fitted", "stderr"}
-    assert change["name"] == "coil_inductance_H" and change["unit"] == "H"
+    changes = {c["name"]: c for c in v["parameter_changes"]}
+    change = changes.pop("coil_inductance_H")
+    assert set(change) == {"name", "unit", "default", "fitted", "stderr"} and change["unit"] == "H"
     assert change["default"] == pytest.approx(JET.default_model().value_of("coil_inductance_H"))
     assert abs(change["fitted"] - 1.25 * change["default"]) < max(4 * change["stderr"], 0.02 * change["default"])
+    # Freeing R and m_c with it ties with L alone (AIC within 1, which one wins moves with the
+    # integration tolerance): where they are listed, they are at their values.
+    for other in changes.values():
+        assert abs(other["fitted"] - other["default"]) < max(4 * other["stderr"], 0.02 * other["default"]), other
     assert v["adequate_after"] and "no effect is missing" in v["message"]
 
 
