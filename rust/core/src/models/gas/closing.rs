@@ -223,19 +223,35 @@ fn run<O: Observer<6>>(
         y[idx::LIFT] = e.x.clamp(0.0, 1.0);
         y[idx::VELOCITY] = e.v;
         y[idx::FLOW_INTEGRAL] = q;
-        stats.n_steps += 1;
-        stats.n_accepted += 1;
-        clock.count(t_ev)?;
-        let ctx = EventCtx::exact(clock.time_resolution(t_ev));
-        let before = y;
-        let out = sys.apply_event(k, t_ev, &mut y, &ctx);
-        obs.event(t_ev, out.label, &before, &y);
         t = t_ev;
-        if out.stop {
-            stats.n_events = clock.n_events();
+        if apply_closed_event(sys, k, t, &mut y, &mut clock, &mut stats, obs)? {
             return Ok(Solution { t, y, stopped_by_event: true, stats });
         }
     }
+}
+
+/// One event of a closed-form segment, applied by the model's own rules as on the numerical path
+/// (the step it ends is counted, the Zeno guard sees it); true when the run ends there.
+fn apply_closed_event<O: Observer<6>>(
+    sys: &mut GasInjector,
+    k: usize,
+    t_ev: f64,
+    y: &mut State<6>,
+    clock: &mut EventClock,
+    stats: &mut Stats,
+    obs: &mut O,
+) -> Result<bool, SolveError> {
+    stats.n_steps += 1;
+    stats.n_accepted += 1;
+    clock.count(t_ev)?;
+    let ctx = EventCtx::exact(clock.time_resolution(t_ev));
+    let before = *y;
+    let out = sys.apply_event(k, t_ev, y, &ctx);
+    obs.event(t_ev, out.label, &before, y);
+    if out.stop {
+        stats.n_events = clock.n_events();
+    }
+    Ok(out.stop)
 }
 
 /// The closing phase under a decaying coil force (`eddy_current_lag`, `current_decay`): one
@@ -296,16 +312,8 @@ fn run_driven<O: Observer<6>>(
                 y[idx::VELOCITY] = v;
                 y[idx::FLOW_INTEGRAL] = q;
                 coil.advance(tau, &mut y);
-                stats.n_steps += 1;
-                stats.n_accepted += 1;
-                clock.count(t_ev)?;
-                let ctx = EventCtx::exact(clock.time_resolution(t_ev));
-                let before = y;
-                let out = sys.apply_event(k, t_ev, &mut y, &ctx);
-                seg.obs.event(t_ev, out.label, &before, &y);
                 t = t_ev;
-                if out.stop {
-                    stats.n_events = clock.n_events();
+                if apply_closed_event(sys, k, t, &mut y, &mut clock, &mut stats, seg.obs)? {
                     return Ok(Solution { t, y, stopped_by_event: true, stats });
                 }
             }
