@@ -154,8 +154,8 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
         effects = [c for c in order if not c.is_release]
         combined = [nz.combined(e, released) for e in effects]
         joint = together if len(released) > 1 else None
-        done = in_parallel([lambda e=e, c=c: nz.fit_with_releases(base_problem, base_free, [refits[e.name]] + nuisance, c,
-                                                                  own, joint)
+        done = in_parallel([lambda e=e, c=c: nz.fit_with_releases(base_problem, base_free, [refits[e.name]] + nuisance,
+                                                                  c, own, joint)
                             for e, c in zip(effects, combined)], lambda k, n: say(f"refitted {k}/{n}"))
         combos = [sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_releases, e.params))
                   for e, c, (r, prob) in zip(effects, combined, done)]
@@ -164,14 +164,14 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
         # An effect that a release mimics, fitted with the other releases (with one release, its
         # single refit is that already): tested against the base, a rival of the releases alone.
         scale = problem.std if problem.std is not None else np.sqrt(sigma2)
-        swaps = [(e, nz.mimic(refits[e.name], nuisance, base.predicted, scale)) for e in effects] if len(released) > 1 else []
-        swaps = [(e, m) for e, m in swaps if m is not None]
+        mimicked = [(e, nz.mimic(refits[e.name], nuisance, base.predicted, scale)) for e in effects]
+        swaps = [(e, m) for e, m in mimicked if m is not None] if len(released) > 1 else []
         if swaps:
             say(f"refitting {', '.join(e.name for e, _ in swaps)} with the releases that do not mimic it")
             others = [[n for n in nuisance if n is not m] for _, m in swaps]
             swapped = [nz.combined(e, [n.candidate for n in rest]) for (e, _), rest in zip(swaps, others)]
-            done = in_parallel([lambda e=e, c=c, rest=rest: nz.fit_with_releases(base_problem, base_free, [refits[e.name]] + rest,
-                                                                                 c, own)
+            done = in_parallel([lambda e=e, c=c, rest=rest: nz.fit_with_releases(base_problem, base_free,
+                                                                                 [refits[e.name]] + rest, c, own)
                                 for (e, _), c, rest in zip(swaps, swapped, others)], lambda k, n: None)
             refits |= {c.name: sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_base, c.params))
                        for c, (r, prob) in zip(swapped, done)}
