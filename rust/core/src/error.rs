@@ -14,6 +14,10 @@ pub enum SolveError {
     TooManySteps { t: f64, steps: usize, unit: TimeUnit },
     /// The right-hand side or an event function produced NaN or infinity.
     NonFinite { t: f64, unit: TimeUnit },
+    /// A fixed step of size `h` turned a finite state (its slope a number) into NaN or infinity:
+    /// the step exceeds the explicit method's stability limit for a fast time constant of the
+    /// model (the step size is the caller's choice, so this is bad input, not a failure).
+    UnstableStep { t: f64, h: f64, unit: TimeUnit },
     /// The iteration matrix of an implicit method stayed singular as the step was halved.
     SingularMatrix { t: f64, unit: TimeUnit },
 }
@@ -50,6 +54,7 @@ impl SolveError {
             SolveError::StepTooSmall { t, h, .. } => SolveError::StepTooSmall { t: conv(t), h: conv(h), unit },
             SolveError::TooManySteps { t, steps, .. } => SolveError::TooManySteps { t: conv(t), steps, unit },
             SolveError::NonFinite { t, .. } => SolveError::NonFinite { t: conv(t), unit },
+            SolveError::UnstableStep { t, h, .. } => SolveError::UnstableStep { t: conv(t), h: conv(h), unit },
             SolveError::SingularMatrix { t, .. } => SolveError::SingularMatrix { t: conv(t), unit },
             e @ SolveError::InvalidInput(_) => e,
         }
@@ -73,6 +78,12 @@ impl fmt::Display for SolveError {
                 )
             }
             SolveError::NonFinite { t, unit } => write!(f, "the state became NaN or infinite at t = {t:.9e}{unit}"),
+            SolveError::UnstableStep { t, h, unit } => write!(
+                f,
+                "the fixed step dt = {h:.3e}{unit} is unstable at t = {t:.9e}{unit}: a time constant of the model is \
+                 shorter than the step allows (explicit Euler needs dt < 2 tau, RK4 dt < 2.78 tau); use an adaptive \
+                 integrator (dopri5, rodas) or a smaller dt_ms"
+            ),
             SolveError::SingularMatrix { t, unit } => {
                 write!(f, "the iteration matrix I / (h gamma) - df/dy is singular at t = {t:.9e}{unit}, also after halving the step")
             }

@@ -8,11 +8,13 @@ use pyo3::prelude::*;
 use jetcore_core::models::spec::ParamSpec;
 use pyo3::types::{PyDict, PyList};
 
-/// Map a core error to a Python exception: bad input is a `ValueError`, an integration failure a
+/// Map a core error to a Python exception: bad input is a `ValueError` (a fixed step beyond its
+/// stability limit too: the step is the caller's choice), an integration failure a
 /// `RuntimeError`; the message is the core's own.
 pub fn to_py_err(e: SolveError) -> PyErr {
     match e {
         SolveError::InvalidInput(m) => PyValueError::new_err(m),
+        e @ SolveError::UnstableStep { .. } => PyValueError::new_err(e.to_string()),
         other => PyRuntimeError::new_err(other.to_string()),
     }
 }

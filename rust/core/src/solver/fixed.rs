@@ -94,7 +94,16 @@ impl<const N: usize> Stepper<N> for FixedStep<N> {
             }
         };
         if !y1.iter().all(|v| v.is_finite()) {
-            return Err(SolveError::NonFinite { t: t1, unit: TimeUnit::Model });
+            // A finite state whose slope is a number (it may have overflowed to infinity on the
+            // way) stepped to NaN / infinity: the steps have amplified the state beyond the
+            // method's stability region (docs/numerics.md, "Fixed steps"). A NaN slope is the
+            // model's own.
+            let grown = y.iter().all(|v| v.is_finite()) && !k1.iter().any(|v| v.is_nan());
+            return Err(if grown {
+                SolveError::UnstableStep { t: t1, h, unit: TimeUnit::Model }
+            } else {
+                SolveError::NonFinite { t: t1, unit: TimeUnit::Model }
+            });
         }
         self.t_old = t;
         self.h_old = h;
@@ -153,6 +162,39 @@ mod tests {
         fn rhs(&self, _t: f64, _y: &State<2>) -> State<2> {
             State::<2>::new(1.0, 0.0)
         }
+    }
+
+    /// y' = -k y: stable for explicit Euler only while k h < 2.
+    struct Decay(f64);
+
+    impl System<1> for Decay {
+        fn rhs(&self, _t: f64, y: &State<1>) -> State<1> {
+            State::<1>::new(-self.0 * y[0])
+        }
+    }
+
+    #[test]
+    fn a_step_beyond_the_stability_limit_is_reported_as_unstable() {
+        // k h = 10: each Euler step multiplies y by -9, so y overflows after ~320 steps.
+        let mut st = FixedStep::<1>::new(FixedKind::Euler, 1e-3, 0.0);
+        let (mut t, mut y) = (0.0, State::<1>::new(1.0));
+        st.restart(&Decay(1e4), t, &y, 10.0);
+        let err = loop {
+            match st.step(&Decay(1e4), t, &y, 10.0) {
+                Ok((t1, y1)) => (t, y) = (t1, y1),
+                Err(e) => break e,
+            }
+        };
+        assert!(matches!(err, SolveError::UnstableStep { h, .. } if (h - 1e-3).abs() < 1e-15), "{err:?}");
+        assert!(err.to_string().contains("dt = 1.000e-3"), "{err}");
+        // Within the limit (k h = 1) the same decay stays finite.
+        let mut st = FixedStep::<1>::new(FixedKind::Euler, 1e-4, 0.0);
+        let (mut t, mut y) = (0.0, State::<1>::new(1.0));
+        st.restart(&Decay(1e4), t, &y, 0.1);
+        for _ in 0..1000 {
+            (t, y) = st.step(&Decay(1e4), t, &y, 0.1).unwrap();
+        }
+        assert!(y[0].is_finite());
     }
 
     #[test]
