@@ -15,6 +15,20 @@ pub struct Point {
     pub v: f64,
 }
 
+/// X(t) and X'(t) of the Taylor polynomial X = sum_n c_n t^n (Horner), near a flight's start
+/// where the closed form cancels (flights under a constant and under a decaying force alike).
+#[inline]
+pub(super) fn taylor_point(c: &[f64; SERIES_TERMS], t: f64) -> Point {
+    let mut x = c[SERIES_TERMS - 1];
+    let mut v = (SERIES_TERMS - 1) as f64 * c[SERIES_TERMS - 1];
+    // (Plain multiply-adds: `mul_add` is a library call without the FMA target feature.)
+    for n in (1..SERIES_TERMS - 1).rev() {
+        x = x * t + c[n];
+        v = v * t + n as f64 * c[n];
+    }
+    Point { t, x: x * t + c[0], v }
+}
+
 /// What the flow over a flight and its report need, for a flight under a constant force
 /// ([`Flight`]) and under a decaying one ([`super::forced::ForcedFlight`]).
 pub(super) trait FlightPath {
@@ -77,18 +91,10 @@ impl Flight {
         Flight { osc, xp, x0, v0, y0: x0 - xp, coef, t_series: osc.t_series }
     }
 
-    /// X and X' from the Taylor series (Horner).
+    /// X and X' from the Taylor series.
     #[inline]
     fn series(&self, t: f64) -> Point {
-        let c = &self.coef;
-        let mut x = c[SERIES_TERMS - 1];
-        let mut v = (SERIES_TERMS - 1) as f64 * c[SERIES_TERMS - 1];
-        // (Plain multiply-adds: `mul_add` is a library call without the FMA target feature.)
-        for n in (1..SERIES_TERMS - 1).rev() {
-            x = x * t + c[n];
-            v = v * t + n as f64 * c[n];
-        }
-        Point { t, x: x * t + c[0], v }
+        taylor_point(&self.coef, t)
     }
 
     pub fn start(&self) -> Point {

@@ -26,7 +26,7 @@
 
 use super::super::model::FlightSlots;
 use super::expsum::{Chain, ExpSum, Sample, MAX_RATES};
-use super::flight::{first_root, stop_crossing, FlightPath, Point};
+use super::flight::{first_root, stop_crossing, taylor_point, FlightPath, Point};
 use super::oscillator::{Hom, Oscillator, INV_FACTORIAL, SERIES_REACH, SERIES_TERMS};
 
 /// The smallest |D(r)| / (r^2 + k) of a forcing rate handled in closed form (see the module
@@ -144,17 +144,10 @@ impl<const L: usize> ForcedFlight<L> {
         f
     }
 
-    /// X and X' from the Taylor series (Horner).
+    /// X and X' from the Taylor series.
     #[inline]
     fn series(&self, t: f64) -> Point {
-        let c = &self.coef;
-        let mut x = c[SERIES_TERMS - 1];
-        let mut v = (SERIES_TERMS - 1) as f64 * c[SERIES_TERMS - 1];
-        for n in (1..SERIES_TERMS - 1).rev() {
-            x = x * t + c[n];
-            v = v * t + n as f64 * c[n];
-        }
-        Point { t, x: x * t + c[0], v }
+        taylor_point(&self.coef, t)
     }
 
     /// X'' from the Taylor series.
