@@ -126,6 +126,16 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
         say(f"the base model refitted from the best candidate's point: cost {base.cost:.4g} -> {better.cost:.4g}")
         base = better
         base_problem = problem.with_values(dict(zip(base.names, base.values)))
+    # Every candidate nests the base model (its parameters at their null values), so its best fit
+    # is never worse; a refit that ended above the base fit started in a worse basin of a rugged
+    # cost (measured: gas, 114 in chi^2 above the base restarted from the best candidate) and
+    # starts again at the base fit's point.
+    stuck = [c for c in order if fits[c.name][0].cost > base.cost]
+    if stuck:
+        say(f"refitting {', '.join(c.name for c in stuck)} from the base fit's point (they ended above it)")
+        again = in_parallel([lambda c=c: sel.fit_for_diagnosis(base_problem, base_free + c.free(), fine_only=True)
+                             for c in stuck], lambda k, n: None)
+        fits |= {c.name: (r, base_problem) for c, r in zip(stuck, again) if r.cost < fits[c.name][0].cost}
     res = residual_analysis(problem, base.predicted, len(base_free), alpha)
     # Unknown noise: the best model's residual variance stands in for it (relative evidence only).
     if problem.std is None:

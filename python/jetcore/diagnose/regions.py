@@ -43,21 +43,16 @@ def find_regions(z: np.ndarray, raw: np.ndarray, groups: Sequence, coords: np.nd
     for g in ordered_unique(groups):
         idx = np.where(groups == g)[0]
         idx = idx[np.argsort(coords[idx], kind="stable")]
-        k = 0
-        while k < len(idx):
-            s = np.sign(z[idx[k]]) if abs(z[idx[k]]) > threshold else 0
-            if s == 0:
-                k += 1
+        # The side of each point beyond the threshold (0 within it); a run is a stretch of one side.
+        side = np.where(np.abs(z[idx]) > threshold, np.sign(z[idx]), 0.0)
+        cuts = np.flatnonzero(np.diff(side)) + 1
+        for k, j in zip(np.r_[0, cuts], np.r_[cuts, len(side)]):
+            if side[k] == 0 or j - k < min_points:
                 continue
-            j = k
-            while j + 1 < len(idx) and abs(z[idx[j + 1]]) > threshold and np.sign(z[idx[j + 1]]) == s:
-                j += 1
-            run = idx[k:j + 1]
-            if len(run) >= min_points:
-                a, b = coords[run[0]], coords[run[-1]]
-                out.append(Region(group_label(g), f"{a:.2f}-{b:.2f} {coord_unit}", float(a), float(b), len(run),
-                                  int(s), float(np.max(np.abs(raw[run]))), unit))
-            k = j + 1
+            run = idx[k:j]
+            a, b = coords[run[0]], coords[run[-1]]
+            out.append(Region(group_label(g), f"{a:.2f}-{b:.2f} {coord_unit}", float(a), float(b), len(run),
+                              int(side[k]), float(np.max(np.abs(raw[run]))), unit))
     out.sort(key=lambda r: -r.max_abs_residual * r.n)
     return out
 

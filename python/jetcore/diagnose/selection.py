@@ -23,7 +23,8 @@ from jetcore.fit.engine import FitResult, fit
 from jetcore.fit.staged import best_of, staged_fit
 from jetcore.models import registry
 
-__all__ = ["Refit", "FIT_BUDGET", "FIT_TOL", "MIN_EXPLAINED_SHARE", "DECISIVE_AIC", "fit_for_diagnosis", "fit_base",
+__all__ = ["Refit", "FIT_BUDGET", "FIT_TOL", "MIN_EXPLAINED_SHARE", "DECISIVE_AIC", "WALD_SIGMAS", "size_determined",
+           "fit_for_diagnosis", "fit_base",
            "refit_candidate", "restart_base", "evaluate", "adjust", "anchors", "start_effects_in_model", "verdict",
            "fmt"]
 
@@ -42,6 +43,10 @@ MIN_EXPLAINED_SHARE = 0.5
 #: higher (an Akaike weight ratio of e^5 ~ 150 : 1). Chosen on the robustness benchmark of
 #: independent data (benchmarks/diagnosis_robustness.py, docs/diagnosis.md).
 DECISIVE_AIC = 10.0
+#: A named effect's fitted size must lie at least this many standard errors from its null value
+#: (a Wald check beside the likelihood ratio): a size the fit leaves undetermined is no finding,
+#: however the chi^2 fell (an older code named "asymmetric_restitution 0.004 +- 0.007").
+WALD_SIGMAS = 2.0
 
 
 def fmt(v) -> str:
@@ -87,6 +92,18 @@ class Refit:
     @property
     def adequate(self) -> Optional[bool]:
         return self.residuals.get("adequate")
+
+
+def size_determined(r: Refit) -> bool:
+    """Whether each parameter of ``r``'s effect lies :data:`WALD_SIGMAS` standard errors from its
+    null value (True for a release, and where the fit gives no standard error: a singular
+    Jacobian is judged by the likelihood ratio alone)."""
+    effect = r.candidate.effect
+    for p in () if effect is None else effect.params:
+        se = r.fit.stderrs.get(p.name)
+        if se is not None and np.isfinite(se) and abs(r.fit.params[p.name] - p.null) < WALD_SIGMAS * se:
+            return False
+    return True
 
 
 def fit_for_diagnosis(problem, free, fine_only: bool = False) -> FitResult:
@@ -279,8 +296,9 @@ def verdict(base_res: dict, base_chi2: float, base_aic: float, refits: Sequence[
     out = {"missing_effect": None, "adequate_after": None, "parameter_changes": [], "ambiguous": [],
            "discriminating_experiment": None, "noise": noise.to_dict(), "decisive_aic": DECISIVE_AIC}
     # A refit counts when what it adds is significant over the model it extends (an effect on
-    # top of released parameters over those releases alone) and it beats the base fit's AIC.
-    counted = [r for r in refits if r.lr_p_value_adjusted < alpha and r.aic < base_aic]
+    # top of released parameters over those releases alone), it beats the base fit's AIC and
+    # its effect's size is determined.
+    counted = [r for r in refits if r.lr_p_value_adjusted < alpha and r.aic < base_aic and size_determined(r)]
     best = min(counted, key=lambda r: r.aic) if counted else None
     explains = best is not None and (best.explained_share is None or best.explained_share >= MIN_EXPLAINED_SHARE)
     if best is None:

@@ -72,6 +72,10 @@ def lag1_autocorrelation(residuals: np.ndarray, groups: Sequence) -> tuple[float
 
 
 def ordered_unique(a) -> list:
+    """The distinct values of ``a`` in the order they first appear."""
+    if isinstance(a, np.ndarray) and a.dtype.kind in "iufUS":
+        _, first = np.unique(a, return_index=True)
+        return [a[i].item() for i in np.sort(first)]
     seen, out = set(), []
     for v in a:
         if v not in seen:

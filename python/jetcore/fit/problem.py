@@ -13,6 +13,8 @@ the problem keeps itself.
 
 from __future__ import annotations
 
+import copy
+
 import re
 from dataclasses import dataclass
 from typing import Any, Dict, List, Mapping, Optional, Protocol, Sequence
@@ -126,6 +128,7 @@ class ModelProblem:
         self.std = std if np.all(np.isfinite(std) & (std > 0)) else None
         self._std_estimate = None  # an estimate that stands in for an unknown std (with_std_estimate)
         self.quantity = self.frame["quantity"].to_numpy()[self.rows]
+        self._layout_made = self._layout()
 
     # -- what a model's subclass provides ------------------------------------------------------
     def _build(self) -> None:  # pragma: no cover - abstract
@@ -134,8 +137,13 @@ class ModelProblem:
     def _run(self, models: list, customs: list):  # pragma: no cover - abstract
         raise NotImplementedError
 
-    def layout(self) -> Layout:  # pragma: no cover - abstract
+    def _layout(self) -> Layout:  # pragma: no cover - abstract
         raise NotImplementedError
+
+    def layout(self) -> Layout:
+        """The data's natural order (:class:`Layout`), made once with the problem: it does not
+        depend on the model, and every residual analysis of a diagnosis asks for it."""
+        return self._layout_made
 
     # -- the Problem protocol ------------------------------------------------------------------
     def initial(self, names: Sequence[str]) -> np.ndarray:
@@ -226,10 +234,13 @@ class ModelProblem:
         return self._like(self.model, data)
 
     def with_model(self, model) -> "ModelProblem":
-        """The same data and settings with another model (user-defined values kept)."""
-        p = self._like(model, self.data)
-        if self._std_estimate is not None:
-            p.std, p._std_estimate = self._std_estimate, self._std_estimate
+        """The same data and settings with another model (user-defined values kept). The layout
+        built from the data does not depend on the model, so it is shared, not built again (a
+        diagnosis makes thousands of these: rebuilding took 15 % of a jet diagnosis's time)."""
+        p = copy.copy(self)
+        p.model = model
+        p.custom_values = dict(self.custom_values)
+        p.last_errors = []
         return p
 
     def with_std_estimate(self, std: np.ndarray) -> "ModelProblem":

@@ -82,7 +82,7 @@ class GasProblem(ModelProblem):
         return _core.gas_predict(params, effects, self.groups, form=form, integrator=self.integrator, rtol=self.rtol,
                                  atol=self.rtol, custom=self._custom_arg(customs), parallel=self.parallel)
 
-    def layout(self) -> Layout:
+    def _layout(self) -> Layout:
         """A chart per pressure (over injection time) and a trace per pressure and quantity
         (over time since the pulse start)."""
         is_mass = self.quantity == "injected_mass"

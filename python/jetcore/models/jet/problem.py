@@ -66,7 +66,7 @@ class JetProblem(ModelProblem):
                                  integrator=self.integrator, rtol=self.rtol, atol=self.rtol,
                                  custom=self._custom_arg(customs), parallel=self.parallel)
 
-    def layout(self) -> Layout:
+    def _layout(self) -> Layout:
         """One trace per experiment and quantity, over time since the drive started."""
         groups = np.array([f"{e}, {q}" for e, q in zip(self.experiment, self.quantity)])
         return Layout(groups, self.time_ms, {g: "time [ms]" for g in groups})
