@@ -22,7 +22,9 @@ categories
 - **ambiguous with truth** (sets of at most two, and larger ones separately) / **ambiguous
   without it**;
 - **nothing claimed**: no effect named (for data without an effect, the right answer; a
-  parameter change named there is counted apart).
+  parameter change named there is counted apart), or parameter changes that the verdict itself
+  says leave a misfit no catalogued effect explains (``adequate_after`` false: not the whole
+  answer, and no effect is claimed absent).
 
 and the goals: named wrong <= 5 %; named right or ambiguous with the truth in a set of at most
 two >= 90 %; claims on data without an effect <= 5 %.
@@ -110,7 +112,12 @@ def classify(truth, verdict: dict) -> str:
             return "ambiguous with truth" if len(ambiguous) <= 2 else "ambiguous with truth (3+)"
         return "ambiguous without truth"
     if changes:
-        return "parameter change" if truth is None else "named wrong"
+        if truth is None:
+            return "parameter change"
+        # Parameter changes named as the whole answer (the model adequate with them) while an
+        # effect is hidden are a wrong name; changes that leave a misfit the verdict calls
+        # unexplained claim nothing about the effects.
+        return "nothing claimed" if verdict.get("adequate_after") is False else "named wrong"
     return "nothing claimed"
 
 

@@ -148,3 +148,14 @@ def test_demo_stages_write_their_figures(tmp_path, capsys):
         assert (tmp_path / name).read_bytes()[:8] == PNG_MAGIC, name
     assert "[jetcore demo]" in err and "wrote" in err
     assert "8 bar" in out and "10 bar" in out and "steady jet speed" in out
+
+
+def test_demo_diagnosis_stage_writes_its_figures_and_its_report_page(tmp_path, capsys):
+    demo.diagnosis_stage(str(tmp_path), show_progress=True)
+    out, err = capsys.readouterr()
+    for name in ("diagnosis_base_fit.png", "diagnosis_error_falls.png"):
+        assert (tmp_path / name).read_bytes()[:8] == PNG_MAGIC, name
+    page = (tmp_path / "diagnosis.html").read_text()
+    assert "<!DOCTYPE html>" in page[:200] and "eddy_current_lag" in page
+    assert f"wrote {tmp_path / 'diagnosis.html'}" in err
+    assert "eddy_current_lag" in out

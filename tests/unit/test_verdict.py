@@ -30,13 +30,13 @@ def fake_fit(params: dict, stderr: dict, chi2: float) -> FitResult:
                      message="")
 
 
-def refit(candidate, size: float, stderr: float, chi2: float) -> sel.Refit:
+def refit(candidate, size: float, stderr: float, chi2: float, adequate: bool = True) -> sel.Refit:
     name = candidate.param_names[0]
     k = BASE_K + 1
     lr = BASE_CHI2 - chi2
     r = sel.Refit(candidate=candidate, fit=fake_fit({name: size}, {name: stderr}, chi2), problem=None, chi2=chi2,
                   n_params=k, aic=chi2 + 2 * k, lr_statistic=lr, lr_p_value=1e-9, explained_share=0.9,
-                  residuals={"adequate": True})
+                  residuals={"adequate": adequate})
     r.lr_p_value_adjusted = 1e-9
     return r
 
@@ -75,3 +75,15 @@ def test_a_release_is_not_held_to_the_wald_check_of_an_effect_size():
     release = release_candidate(registry.kind("gas_injector").parameter("g5"), -0.375)
     v = verdict([refit(release, release.params[0].null + 0.001, 0.01, 300.0)])
     assert v["missing_effect"] is None and v["parameter_changes"][0]["name"] == "g5"
+
+
+def test_released_parameters_that_leave_a_misfit_are_not_the_whole_answer():
+    from jetcore.models import registry
+
+    release = release_candidate(registry.kind("gas_injector").parameter("g5"), -0.375)
+    whole = verdict([refit(release, -0.3, 0.01, 300.0)])
+    assert whole["message"].startswith("no effect is missing") and whole["adequate_after"] is True
+    part = verdict([refit(release, -0.3, 0.01, 450.0, adequate=False)])
+    assert part["message"].startswith("misfit not explained by the catalogue: fixed parameters differ")
+    assert part["missing_effect"] is None and part["adequate_after"] is False
+    assert [c["name"] for c in part["parameter_changes"]] == ["g5"]

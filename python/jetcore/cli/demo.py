@@ -150,6 +150,9 @@ def diagnosis_stage(out_dir: str, show_progress: bool, dataset: str = "gas_eddy_
     path = os.path.join(out_dir, "diagnosis_base_fit.png")
     diagnosis_figure(d, path)
     _progress(f"wrote {path}", show_progress)
+    path = os.path.join(out_dir, "diagnosis.html")
+    d.report(path)
+    _progress(f"wrote {path} (the diagnosis as one page: open it in a browser)", show_progress)
     winner = d.verdict["missing_effect"]
     if winner:
         say = _stages(show_progress, "improve")

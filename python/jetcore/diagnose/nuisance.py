@@ -88,7 +88,13 @@ def fit_with_releases(problem, base_free, parts: Sequence[Refit], candidate: Can
     effect = {n: v for n, v in parts[0].fit.params.items() if n in parts[0].candidate.param_names} \
         if not parts[0].candidate.is_release else {}
     near = joint if joint is not None else min(parts, key=lambda r: r.fit.cost)
-    starts = [nulls | {n: v for n, v in near.fit.params.items() if n in names | set(near.candidate.param_names)},
+    # The parameters that fit did not free keep the values they had in its model, not their
+    # nominal null: a "+"-branch constant (the gas's g1+) follows the fitted "-" groups there
+    # (eqs. 18-21), and set to its nominal value the start would not be that fit's point (measured:
+    # a start 19x the cost of the fit it should nest, on gas lift_saturated_flow seed 1).
+    at_near = near.problem.with_values(near.fit.params)
+    starts = [{n: at_near.value_of(n) for n in nulls} | {n: v for n, v in near.fit.params.items()
+                                                         if n in names | set(near.candidate.param_names)},
               nulls | {n: v for n, v in own.items() if n in names} | effect]
     free = list(base_free) + candidate.free()
     best = None

@@ -335,8 +335,13 @@ def verdict(base_res: dict, base_chi2: float, base_aic: float, refits: Sequence[
     out["parameter_changes"] = _changes(best, units)
     changed = _changes_text(out["parameter_changes"])
     if best.candidate.hypothesis is None:
-        out["message"] = (f"no effect is missing: fixed parameters differ from the model's: {changed} "
-                          f"(chi2/dof {before} -> {after}); {state}")
+        if known and not best.adequate:  # the releases are not the whole answer
+            out["message"] = (f"misfit not explained by the catalogue: fixed parameters differ from the model's: "
+                              f"{changed} (chi2/dof {before} -> {after}), but a misfit remains that no catalogued "
+                              "effect explains")
+        else:
+            out["message"] = (f"no effect is missing: fixed parameters differ from the model's: {changed} "
+                              f"(chi2/dof {before} -> {after}); {state}")
         return out
     out["missing_effect"] = best.candidate.hypothesis
     sizes = _size_text(best, units, [p.name for p in best.candidate.effect.params])
