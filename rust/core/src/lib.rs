@@ -11,6 +11,11 @@
 //! - [`models`]: the gas injector (paper 001) and the needle-free jet injector (paper 000);
 //! - [`sweep`]: parallel sweeps (rayon) with per-item status instead of panics.
 
+// Clippy lints allowed on purpose: comparisons are written negated where a NaN must fail them
+// (`!(x > 0.0)` refuses a NaN, `x <= 0.0` would let it through), and sums over parallel
+// coefficient arrays are indexed as the formulas are written.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::nonminimal_bool, clippy::needless_range_loop)]
+
 pub mod custom;
 pub mod error;
 pub mod expr;

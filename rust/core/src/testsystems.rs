@@ -7,6 +7,7 @@
 //! - harmonic oscillator: k > 0, no friction, no stops;
 //! - bouncing ball: k = 0, f0 = -m g, a floor at 0 with restitution e;
 //! - Coulomb block: friction mu m g, with or without a spring.
+//!
 //! State: [x, v].
 
 use crate::hybrid::contact::{Contact, ContactConfig, Forces, Motion};

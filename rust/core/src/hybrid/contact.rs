@@ -199,9 +199,9 @@ impl Contact {
                 if v == 0.0 && s * a < 0.0 {
                     let held_by_friction = self.cfg.friction && f.applied.abs() <= f.static_bound;
                     let held_by_stop = if s > 0.0 {
-                        self.cfg.lower.map_or(false, |lo| x <= lo)
+                        self.cfg.lower.is_some_and(|lo| x <= lo)
                     } else {
-                        self.cfg.upper.map_or(false, |hi| x >= hi)
+                        self.cfg.upper.is_some_and(|hi| x >= hi)
                     };
                     if held_by_friction || held_by_stop {
                         return 0.0;

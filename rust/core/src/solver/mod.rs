@@ -277,7 +277,7 @@ fn run<const N: usize, S: System<N>, O: Observer<N>, St: Stepper<N>>(
                         let tol = opts.event_tol * d.time_scale(tb);
                         let g = |s: f64| sys.event(k, s, &stepper.dense(s)).0;
                         let root = locate(g, dir, ta, ga, tb, gb, tol);
-                        if hit.map_or(true, |(_, tr)| root < tr) {
+                        if hit.is_none_or(|(_, tr)| root < tr) {
                             hit = Some((k, root));
                         }
                     }
@@ -481,7 +481,7 @@ fn arm_events<const N: usize, S: System<N>>(
     let mut due = None;
     for k in 0..sys.n_events() {
         let (g, dir) = sys.event(k, t, y);
-        let is_fired = fired.map_or(false, |(kf, _)| kf == k);
+        let is_fired = fired.is_some_and(|(kf, _)| kf == k);
         let band = match fired {
             Some((kf, g_root)) if kf == k => 2.0 * g_root.abs(),
             _ => 0.0,

@@ -381,7 +381,7 @@ impl<'a, O: Observer<6>> Segment<'a, O> {
             Some(k) => self.flow_to_event(&fl, coil, k),
             None => match (t_branch, sys.branch_slot()) {
                 (Some(tb), Some(k)) => {
-                    if self.pts.last().map_or(true, |p| p.t < tb) {
+                    if self.pts.last().is_none_or(|p| p.t < tb) {
                         self.pts.push(fl.at(tb));
                     }
                     self.flow_to_event(&fl, coil, k)
@@ -437,12 +437,12 @@ impl<'a, O: Observer<6>> Segment<'a, O> {
         if !by_stop {
             // Held by friction alone: a force that swings past -g4 s first would move it the other way.
             let broken = first_crossing(self.osc, &applied.scaled(-s).plus(-g4), true, span).map(|(pre, _)| pre);
-            if broken.is_some_and(|b| go.map_or(true, |g| b < g)) {
+            if broken.is_some_and(|b| go.is_none_or(|g| b < g)) {
                 return End::Numerical;
             }
         }
         match (go, t_branch.zip(sys.branch_slot())) {
-            (Some(tau), branch) if branch.map_or(true, |(tb, _)| tau < tb) => {
+            (Some(tau), branch) if branch.is_none_or(|(tb, _)| tau < tb) => {
                 let q = self.report_rest(coil, tau);
                 End::Resume { tau, q }
             }
@@ -464,7 +464,7 @@ impl<'a, O: Observer<6>> Segment<'a, O> {
         let mut watch = |slot: Option<usize>, g: Option<ExpSum>, rising: bool| {
             if let (Some(k), Some(g)) = (slot, g) {
                 if let Some((pre, _)) = first_crossing(osc, &g, rising, span) {
-                    if first.map_or(true, |(t, _)| pre < t) {
+                    if first.is_none_or(|(t, _)| pre < t) {
                         first = Some((pre, k));
                     }
                 }

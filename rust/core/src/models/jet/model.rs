@@ -184,7 +184,7 @@ impl JetInjector {
     /// Does the creep reduction apply ([`super::creep`])? For the regularised friction without a
     /// user term on the piston (whose time derivative the reduction would need).
     pub fn creep_enabled(&self) -> bool {
-        self.friction == FrictionModel::Regularized && self.extra.as_ref().map_or(true, |x| !x.acts_on_piston())
+        self.friction == FrictionModel::Regularized && self.extra.as_ref().is_none_or(|x| !x.acts_on_piston())
     }
 
     /// Is the tip creeping on its slow manifold now?

@@ -235,7 +235,7 @@ impl Trajectory {
 
 /// The delivered volume to report after `previous`: the volume integrated so far, never below
 /// what was already reported. The exact volume cannot decrease (its rate is the orifice flow,
-/// >= 0 at every stage), but DOPRI5's fifth weight is negative (b5 = -2187/6784) and its
+/// never negative), but DOPRI5's fifth weight is negative (b5 = -2187/6784) and its
 /// interpolant is not monotone, so a step's increment can fall below zero by up to its local
 /// error: ~1e-12 uL after 30 ms of stick-slip at the default tolerance, far inside atol.
 #[inline]

@@ -71,6 +71,8 @@ pub(super) fn report<O: Observer<6>, F: FlightPath>(
     q_b: f64,
 ) {
     let n = ((b.t - a.t) / TRACE_STEP).ceil().max(1.0) as usize;
+    // max/min, not clamp: f64::clamp panics on a NaN bound and keeps a NaN value.
+    #[allow(clippy::manual_clamp)]
     let state = |tau: f64, q_lo: f64, q_hi: f64| -> State<6> {
         let tau = tau.max(a.t).min(b.t);
         let p = if tau == b.t { b } else { fl.at(tau) };
