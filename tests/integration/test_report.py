@@ -235,6 +235,8 @@ COMMANDS = {
     "fit": ["fit", DATA],
     "diagnose": ["diagnose", DATA, "--candidates", EFFECT],
     "improve": ["improve", DATA, "--add", EFFECT],
+    "tolerance": ["tolerance", "--model", "gas", "--spread", "a_fo_m2=0.05", "--samples", "16", "--to-ms", "2",
+                  "--step-ms", "0.5"],
 }
 
 

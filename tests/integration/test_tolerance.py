@@ -210,3 +210,39 @@ def test_cli_a_chunk_failing_twice_is_exit_1(capsys, monkeypatch):
                          "--quiet")
     assert code == 1 and out == ""
     assert err == "jetcore: error: the tolerance study stopped, no result: chunk 0 (rows 0..3) failed twice: worker lost\n"
+
+
+# ---- the study as a reader sees it (summary, tables, notebook, HTML report) ----
+
+def test_a_sobol_study_shows_its_numbers_in_its_tables_and_its_report(tmp_path):
+    import html
+    import re
+
+    study = tolerance_study("gas", {"a_fo_m2": 0.05, "g4": 0.05}, samples=32, method="sobol", to_ms=2.0, step_ms=0.5)
+    o = study.to_dict()
+    assert isinstance(study, dict) and study.summary().startswith("Tolerance study of the gas_injector (sobol)")
+    outputs = study.to_frame()
+    assert list(outputs.index) == o["injection_time_ms"] and list(outputs["unit"]) == ["mg"] * 3
+    assert outputs["std"].tolist() == o["std"] and outputs["q0.99"].tolist() == o["quantiles"]["0.99"]
+    params = study.to_frame("parameters")
+    assert params.loc["a_fo_m2", "unit"] == "m^2" and params.loc["g4", "spread"] == 0.05
+    sobol = study.to_frame("sobol")
+    assert len(sobol) == 2 * 3 and sobol.loc[("g4", 2.0), "total"] == o["sobol"]["total"]["g4"][2]
+    page = open(study.report(tmp_path / "t"), encoding="utf-8").read()
+    text = " ".join(html.unescape(re.sub(r"<[^>]+>", " ", page)).split())
+    widest = max(range(3), key=lambda k: o["std"][k] / o["nominal"][k] if o["nominal"][k] else -1)
+    assert f"the widest relative spread is at {o['injection_time_ms'][widest]:g} ms" in text
+    assert "Sobol' indices" in text and "Parameters varied" in text and "Flagged cells" not in text
+    assert page.count("data:image/svg+xml;base64,") == 1 and "Sobol" in study._repr_html_()
+
+
+def test_a_jet_study_reports_each_output_in_its_unit_and_no_sobol_section(tmp_path):
+    study = tolerance_study("jet", {"coil_resistance_ohm": 0.05}, samples=8)
+    outputs = study.to_frame("outputs")
+    assert dict(zip(outputs.index, outputs["unit"])) == {"peak_jet_speed_m_s": "m/s", "steady_jet_speed_m_s": "m/s",
+                                                          "delivered_volume_uL": "uL"}
+    assert study.to_frame("sobol").empty
+    page = open(study.report(tmp_path / "j.html"), encoding="utf-8").read()
+    assert "Sobol&#39; indices</h2>" not in page and "Outputs</h2>" in page and "peak_jet_speed_m_s" in page
+    with pytest.raises(ValueError, match="tables 'outputs', 'parameters', 'sobol'"):
+        study.to_frame("ranking")

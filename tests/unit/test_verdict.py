@@ -16,7 +16,8 @@ BASE_K = 10
 
 
 def effect(name: str, null: float = 0.0) -> Effect:
-    return Effect(name, "gas_injector", f"{name} (test)", "test", (EffectParam(f"{name}_size", "1", null, -1.0, 1.0, 0.1),))
+    param = EffectParam(f"{name}_size", "1", null, -1.0, 1.0, 0.1)
+    return Effect(name, "gas_injector", f"{name} (test)", "test", (param,))
 
 
 def fake_fit(params: dict, stderr: dict, chi2: float) -> FitResult:

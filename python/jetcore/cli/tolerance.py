@@ -8,9 +8,10 @@ import argparse
 import sys
 from typing import Any, Dict
 
-from jetcore.cli.common import EXIT_FAILURE, EXIT_OK, emit, finite_float, fmt, load_model, positive_int, write_plot
+from jetcore.cli.common import (EXIT_FAILURE, EXIT_OK, emit, finite_float, load_model, positive_int, report_target,
+                                write_plot, write_report)
 
-__all__ = ["add_tolerance", "tolerance_text", "CONDITION_FLAGS"]
+__all__ = ["add_tolerance", "CONDITION_FLAGS"]
 
 #: The condition flags (argparse dest = the condition's name); each model takes its own.
 CONDITION_FLAGS = (
@@ -51,41 +52,13 @@ def _seed(text: str) -> int:
     return value
 
 
-def tolerance_text(o: Dict[str, Any]) -> str:
-    """The text view of a study's report: per output nominal, mean, std and quantiles, and the
-    Sobol' indices of every parameter."""
-    axis_key = "injection_time_ms" if "injection_time_ms" in o else "quantity"
-    spreads = ", ".join(f"{n} {p['low']:.4g}..{p['high']:.4g}" for n, p in o["parameters"].items())
-    lines = [f"Tolerance study of the {o['model']} ({o['method']}): {o['n_samples']} runs in {o['seconds']:.2f} s on "
-             f"{o['scheduler']}, {o['n_chunks']} chunks of {o['chunk']}; seed {o['seed']}",
-             f"  varied (uniform): {spreads}",
-             f"  {axis_key:>22} {'nominal':>10} {'mean':>10} {'std':>10} " +
-             " ".join(f"{'q' + k:>10}" for k in o["quantiles"])]
-    for k, x in enumerate(o[axis_key]):
-        label = f"{x:g}" if isinstance(x, float) else str(x)
-        lines.append(f"  {label:>22} {fmt(o['nominal'][k]):>10} {fmt(o['mean'][k]):>10} {fmt(o['std'][k]):>10} " +
-                     " ".join(f"{fmt(q[k]):>10}" for q in o["quantiles"].values()))
-    sobol = o.get("sobol")
-    if sobol:
-        lines.append(f"  Sobol' indices (first / total) per {axis_key}:")
-        for name in sobol["first"]:
-            pairs = [f"{fmt(a, 2)}/{fmt(b, 2)}" for a, b in zip(sobol["first"][name], sobol["total"][name])]
-            lines.append(f"  {name:>22} " + " ".join(f"{p:>10}" for p in pairs))
-    notes = []
-    if o["failed_samples"]:
-        notes.append(f"{o['failed_samples']} runs failed and are left out ({'; '.join(o['sample_errors'])})")
-    if o["retried_chunks"]:
-        notes.append(f"chunks {', '.join(map(str, o['retried_chunks']))} failed once and ran on their retry")
-    lines += [f"note: {n}" for n in notes]
-    lines.append(f"quantiles within a relative {o['quantile_rel_resolution']:.2g} of the exact order statistics")
-    return "\n".join(lines)
-
-
 def _cmd_tolerance(a: argparse.Namespace) -> int:
     from jetcore.models import registry
     from jetcore.tolerance import ChunkFailed, tolerance_study
+    from jetcore.tolerance.text import tolerance_text
 
     kind = registry.kind(a.model)
+    a.report = report_target(a)
     spreads: Dict[str, float] = {}
     for name, rel in a.spread:
         if name in spreads:
@@ -106,6 +79,7 @@ def _cmd_tolerance(a: argparse.Namespace) -> int:
         tolerance_figure(out, path)
 
     write_plot(a, out, draw)
+    write_report(a, out, out)
     emit(out, a.json, tolerance_text)
     return EXIT_OK
 
@@ -140,5 +114,8 @@ def add_tolerance(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", default=None,
                    help="write the figure: the output band (quantiles) and the Sobol indices")
+    p.add_argument("--report", metavar="FILE.html", default=None,
+                   help="write a self-contained HTML report: the spread in words, the parameters varied, the "
+                        "outputs' statistics, the Sobol' indices, the figure inline (no network)")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=_cmd_tolerance)

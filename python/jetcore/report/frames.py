@@ -2,7 +2,8 @@
 report's tables (:mod:`jetcore.report.views` formats these frames, so a table in a report and
 its DataFrame cannot disagree).
 
-:data:`TABLES` maps a result kind ("comparison", "calibration", "diagnosis", "improvement") to
+:data:`TABLES` maps a result kind ("comparison", "calibration", "diagnosis", "improvement",
+"tolerance") to
 its tables by name; the first is the default of ``to_frame()``.
 """
 
@@ -13,7 +14,8 @@ from typing import Mapping, Optional, Sequence
 
 import pandas as pd
 
-__all__ = ["parameters", "regions", "before_after", "failing", "ranking", "metrics", "TABLES", "frame"]
+__all__ = ["parameters", "regions", "before_after", "failing", "ranking", "metrics", "tolerance_outputs",
+           "tolerance_parameters", "tolerance_sobol", "TABLES", "frame"]
 
 #: The metric columns of a region or an overall fit, in the order tables show them.
 METRIC_COLUMNS = ("n", "unit", "rms", "mae", "max_abs", "bias", "r2", "chi2_per_dof")
@@ -123,6 +125,51 @@ TABLES = {
         "metrics": _improvement_metrics,
     },
 }
+
+
+def _axis(o: dict) -> tuple:
+    key = "injection_time_ms" if "injection_time_ms" in o else "quantity"
+    return key, list(o[key])
+
+
+def tolerance_outputs(o: dict) -> pd.DataFrame:
+    """One row per output of a tolerance study (a pulse length of the chart, or a jet output):
+    unit, nominal, mean, std, min, max, its quantiles q0.01 ... q0.99, n_valid."""
+    from jetcore.tolerance.units import output_unit
+
+    key, axis = _axis(o)
+    units = [output_unit(o["quantity"])] * len(axis) if key == "injection_time_ms" else [output_unit(q) for q in axis]
+    cols = {"unit": units, "nominal": o["nominal"], "mean": o["mean"], "std": o["std"], "min": o["min"],
+            "max": o["max"]}
+    cols |= {f"q{level}": values for level, values in o["quantiles"].items()}
+    cols["n_valid"] = o["n_valid"]
+    return pd.DataFrame(cols, index=pd.Index(axis, name=key)).astype({k: float for k in cols
+                                                                       if k not in ("unit", "n_valid")})
+
+
+def tolerance_parameters(o: dict) -> pd.DataFrame:
+    """One row per varied parameter: nominal, low, high, unit, spread (relative)."""
+    from jetcore.models import registry
+
+    kind = registry.kind(o["model"])
+    rows = [{"parameter": n, "nominal": p["nominal"], "low": p["low"], "high": p["high"],
+             "unit": kind.parameter(n).unit, "spread": p.get("spread")} for n, p in o["parameters"].items()]
+    return pd.DataFrame(rows, columns=["parameter", "nominal", "low", "high", "unit", "spread"]).set_index("parameter")
+
+
+def tolerance_sobol(o: dict) -> pd.DataFrame:
+    """One row per (parameter, output) of a Sobol study: first, first_conf, total, total_conf
+    (no rows for a plain Monte Carlo study)."""
+    key, axis = _axis(o)
+    sobol = o.get("sobol") or {}
+    rows = [{"parameter": n, key: x, "first": sobol["first"][n][k], "first_conf": sobol["first_conf"][n][k],
+             "total": sobol["total"][n][k], "total_conf": sobol["total_conf"][n][k]}
+            for n in sobol.get("first", {}) for k, x in enumerate(axis)]
+    columns = ["parameter", key, "first", "first_conf", "total", "total_conf"]
+    return pd.DataFrame(rows, columns=columns).set_index(["parameter", key]).astype(float)
+
+
+TABLES["tolerance"] = {"outputs": tolerance_outputs, "parameters": tolerance_parameters, "sobol": tolerance_sobol}
 
 
 def frame(kind: str, o: dict, table: Optional[str] = None) -> pd.DataFrame:

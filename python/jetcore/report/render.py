@@ -35,10 +35,16 @@ def _env():
     return _ENV
 
 
+def _flagged(sections: Sequence[dict]) -> bool:
+    """Whether a table cell carries a flag (the footer then says what a flag means)."""
+    return any(isinstance(cell, dict) and cell.get("flag") for s in sections for t in s["tables"]
+               for row in t["rows"] for cell in row)
+
+
 def page(title: str, verdict: Optional[dict], sections: Sequence[dict], meta: Sequence[str] = ()) -> str:
     """A whole HTML page (``report.html.j2``)."""
     return _env().get_template("report.html.j2").render(title=title, verdict=verdict, sections=list(sections),
-                                                         meta=list(meta))
+                                                         meta=list(meta), flagged=_flagged(sections))
 
 
 def fragment(title: str, verdict: Optional[dict], sections: Sequence[dict], meta: Sequence[str] = ()) -> str:

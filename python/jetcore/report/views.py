@@ -21,12 +21,13 @@ from jetcore.fit.text import (STRONG_CORRELATION_NOTE, calibration_text, compari
                               with_unit)
 from jetcore.report import frames
 from jetcore.report.render import fragment, page
+from jetcore.tolerance.text import tolerance_text
 
 __all__ = ["view", "page_html", "notebook_html", "text_of", "TEXT", "BUILDERS"]
 
 #: The text view of each kind (what the CLI prints), from the JSON form.
 TEXT = {"comparison": comparison_text, "calibration": calibration_text, "diagnosis": diagnosis_text,
-        "improvement": improvement_text}
+        "improvement": improvement_text, "tolerance": tolerance_text}
 
 
 def text_of(result) -> str:
@@ -389,8 +390,75 @@ def improvement_view(imp, figures: bool = True, title: Optional[str] = None) -> 
             "meta": _meta(source, imp.problem.kind)}
 
 
+def _axis_label(key: str, x) -> str:
+    return f"{x:g} ms" if key == "injection_time_ms" else str(x)
+
+
+def tolerance_view(study, figures: bool = True, title: Optional[str] = None) -> dict:
+    """A tolerance study: the widest spread in words, the parameters varied, the outputs'
+    statistics, the Sobol' indices (a Sobol study), failures, and the band figure."""
+    o = study.to_dict()
+    out_df, par_df, sob_df = (frames.tolerance_outputs(o), frames.tolerance_parameters(o),
+                              frames.tolerance_sobol(o))
+    key = out_df.index.name
+    rel = (out_df["std"] / out_df["nominal"].abs()).where(out_df["nominal"] != 0)
+    widest = rel.idxmax() if rel.notna().any() else None
+    n = len(par_df)
+    text = (f"{o['n_samples']} runs of the {o['model']} with {n} parameter{'s' if n != 1 else ''} varied uniformly "
+            f"({o['method']}, seed {o['seed']})")
+    if widest is not None:
+        w = out_df.loc[widest]
+        text += (f"; the widest relative spread is at {_axis_label(key, widest)}: std {with_unit(w['std'], w['unit'])}"
+                 f" = {100 * rel[widest]:.3g} % of the nominal {with_unit(w['nominal'], w['unit'])}")
+    if o["failed_samples"]:
+        text += f"; {o['failed_samples']} runs failed and are left out"
+    levels = [c for c in out_df.columns if c.startswith("q")]
+    sections = [
+        _section("parameters", "Parameters varied", ["Each uniform over its range, clipped to its allowed values."],
+                 [_table("the varied parameters", ["parameter", "nominal", "low", "high", "unit", "spread"],
+                         [[name, fmt(r["nominal"], 6), fmt(r["low"], 6), fmt(r["high"], 6), _unit(r["unit"]),
+                           "-" if r["spread"] is None else f"± {100 * r['spread']:.3g} %"]
+                          for name, r in par_df.iterrows()], [False, True, True, True, False, True])]),
+        _section("outputs", "Outputs", [f"Quantiles within a relative {o['quantile_rel_resolution']:.2g} of the exact "
+                                        "order statistics; runs that failed are left out (n valid)."],
+                 [_table(f"per {key.replace('_', ' ')}", [key, "unit", "nominal", "mean", "std", *levels, "n valid"],
+                         [[_axis_label(key, x), _unit(r["unit"]), _opt(r["nominal"]), _opt(r["mean"]),
+                           _opt(r["std"], digits=3), *[_opt(r[q]) for q in levels], int(r["n_valid"])]
+                          for x, r in out_df.iterrows()],
+                         [False, False, True, True, True, *[True] * len(levels), True])]),
+    ]
+    if len(sob_df):
+        by = sob_df.groupby(level="parameter", sort=False)
+        sections.append(_section("sobol", "Sobol' indices", [
+            "Which parameter causes how much of the variance: first order (alone) and total (with its "
+            "interactions), Saltelli's estimator (SALib); to_frame(\"sobol\") holds every output."],
+            [_table("per parameter, over the outputs", ["parameter", "first (mean)", "total (mean)", "total (max)",
+                                                        "where the total is largest"],
+                    [[n, _opt(g["first"].mean(), digits=2), _opt(g["total"].mean(), digits=2),
+                      _opt(g["total"].max(), digits=2),
+                      "-" if g["total"].isna().all() else _axis_label(key, g["total"].idxmax()[1])]
+                     for n, g in by], [False, True, True, True, False])]))
+    notes = ([f"{o['failed_samples']} runs failed: {'; '.join(o['sample_errors'])}"] if o["failed_samples"] else []) + \
+        ([f"chunks {', '.join(map(str, o['retried_chunks']))} failed once and ran on their retry"]
+         if o["retried_chunks"] else [])
+    if notes:
+        sections.append(_section("failures", "Failures", notes))
+    if figures:
+        from jetcore.viz.tolerance import tolerance_figure
+
+        sections.append(figure_section(lambda: tolerance_figure(o), "the output band over the samples",
+                                       "The outputs' band (quantiles 1-99 % and 5-95 %), the median and the nominal "
+                                       "design" + ("; below, the Sobol' indices" if len(sob_df) else "") + "."))
+    conditions = ", ".join(f"{k} {v:g}" for k, v in o.get("conditions", {}).items())
+    return {"title": title or f"Tolerance study: {o['model']}",
+            "verdict": {"title": "spread", "tone": "info", "text": text}, "sections": sections,
+            "meta": [f"study: {o['n_samples']} runs, {o['n_chunks']} chunks on {o['scheduler']}, "
+                     f"{o['seconds']:.2f} s" + (f"; {conditions}" if conditions else ""),
+                     *_meta("no data (a model study)", o["model"])[1:]]}
+
+
 BUILDERS = {"comparison": comparison_view, "calibration": calibration_view, "diagnosis": diagnosis_view,
-            "improvement": improvement_view}
+            "improvement": improvement_view, "tolerance": tolerance_view}
 
 
 def view(result, figures: bool = True, title: Optional[str] = None) -> dict:

@@ -13,6 +13,7 @@ import numpy as np
 from jetcore import arguments as arg
 from jetcore.tolerance.aggregate import QUANTILE_LEVELS, QUANTILE_REL_RESOLUTION, StreamingStats
 from jetcore.tolerance.engine import open_client, run_chunks, scheduler_name
+from jetcore.tolerance.result import ToleranceStudy
 from jetcore.tolerance.sampling import METHODS, MonteCarloSampler, SaltelliSampler, Space, chunk_bounds
 from jetcore.tolerance.sobol import SobolOutputs
 from jetcore.tolerance.spreads import spread_space
@@ -113,7 +114,7 @@ def run_study(outputs, space: Space, samples: int, *, seed: int = 0, method: str
 def tolerance_study(model: Union[str, Any], spreads: Mapping[str, float], samples: int = 1000, *, seed: int = 0,
                     method: str = "montecarlo", scheduler: str = "threads", chunk: Optional[int] = None,
                     workers: Optional[int] = None, progress: bool = False,
-                    fail_chunks: Optional[Mapping[int, int]] = None, **conditions: Any) -> Dict[str, Any]:
+                    fail_chunks: Optional[Mapping[int, int]] = None, **conditions: Any) -> ToleranceStudy:
     """A tolerance study of ``model`` (a model object, or a model name for its default set):
     each parameter of ``spreads`` (name -> REL) uniform over value x (1 - REL) .. value x
     (1 + REL), clipped to its allowed range; ``conditions`` are the model's study conditions
@@ -126,8 +127,10 @@ def tolerance_study(model: Union[str, Any], spreads: Mapping[str, float], sample
     processes) or "tcp://HOST:PORT"; ``chunk``: rows per task (default: the model's hint). The
     same seed gives bit-identical results for every scheduler and chunk size.
 
-    Returns a JSON-ready dict: ``model``, ``method``, ``n_samples`` (rows run), ``seed``,
-    ``parameters`` (name -> nominal, low, high, spread), ``conditions``, ``quantity``, the output
+    Returns a :class:`jetcore.tolerance.result.ToleranceStudy`, a JSON-ready dict that also
+    shows itself (``summary()``, ``to_frame()``, ``report(path)``): ``model``, ``method``,
+    ``n_samples`` (rows run), ``seed``, ``parameters`` (name -> nominal, low, high, spread),
+    ``conditions``, ``quantity``, the output
     axis (gas: ``injection_time_ms``; jet: ``quantity`` names), and per output ``nominal``,
     ``n_valid``, ``mean``, ``std``, ``min``, ``max``, ``quantiles`` ("0.01" ... "0.99" -> list);
     ``failed_samples`` with ``sample_errors``, ``failed_chunks`` and ``retried_chunks``; for
@@ -145,4 +148,4 @@ def tolerance_study(model: Union[str, Any], spreads: Mapping[str, float], sample
                          workers=workers, progress=progress, fail_chunks=fail_chunks))
     for name, rel in spreads.items():
         out["parameters"][name]["spread"] = float(rel)
-    return out
+    return ToleranceStudy(out)
