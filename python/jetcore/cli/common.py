@@ -21,7 +21,7 @@ from jetcore.arguments import INTEGRATORS
 from jetcore.fit.text import fmt, metrics_line, region_lines  # noqa: F401 (the commands' number and metric lines)
 
 __all__ = ["EXIT_OK", "EXIT_FAILURE", "EXIT_USAGE", "EXIT_INTERRUPTED", "Parser", "emit", "say", "wrote",
-           "plot_path", "write_plot", "report_target", "write_report", "load_model", "save_model", "fmt", "metrics_line", "region_lines", "FitProgress",
+           "plot_path", "write_plot", "report_target", "write_report", "publish", "load_model", "save_model", "fmt", "metrics_line", "region_lines", "FitProgress",
            "positive_int", "finite_float", "names_list", "INTEGRATOR_NAMES", "progress_for"]
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -94,6 +94,14 @@ def write_report(a, out: dict, result) -> None:
         path = write(result, a.report)
         out["report"] = path
         wrote(path, getattr(a, "quiet", False))
+
+
+def publish(a, out: dict, result, draw: Callable[[str], None], text: Callable[[dict], str]) -> None:
+    """The end of a command: ``--plot`` (``draw(path)``), ``--report`` (``result``'s page), then
+    ``out`` on stdout as ``text(out)`` or, with ``--json``, as JSON."""
+    write_plot(a, out, draw)
+    write_report(a, out, result)
+    emit(out, a.json, text)
 
 
 def load_model(path: Optional[str], kind):

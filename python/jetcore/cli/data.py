@@ -14,8 +14,8 @@ import argparse
 import math
 import sys
 
-from jetcore.cli.common import (EXIT_INTERRUPTED, EXIT_OK, FitProgress, emit, load_model, positive_int, progress_for,
-                                report_target, save_model, write_plot, write_report)
+from jetcore.cli.common import (EXIT_INTERRUPTED, EXIT_OK, FitProgress, load_model, positive_int, progress_for,
+                                publish, report_target, save_model)
 from jetcore.fit.text import calibration_text, comparison_text
 from jetcore.progress import close
 
@@ -56,10 +56,7 @@ def _cmd_compare(a: argparse.Namespace) -> int:
     comparison = compare(model, data)
     out = comparison.to_dict()
     out["params_source"] = a.params or "paper set"
-    write_plot(a, out, comparison.plot)
-    write_report(a, out, comparison)
-
-    emit(out, a.json, comparison_text)
+    publish(a, out, comparison, comparison.plot, comparison_text)
     return EXIT_OK
 
 
@@ -108,10 +105,7 @@ def _cmd_fit(a: argparse.Namespace) -> int:
     if a.out:
         save_model(report.fitted_model, a.out, a.quiet)
     out = report.to_dict()
-    write_plot(a, out, report.plot)
-    write_report(a, out, report)
-
-    emit(out, a.json, lambda o: calibration_text(o, a.out))
+    publish(a, out, report, report.plot, lambda o: calibration_text(o, a.out))
     if report.interrupted:
         sys.stderr.write("jetcore: interrupted: reported the best point so far\n")
         return EXIT_INTERRUPTED

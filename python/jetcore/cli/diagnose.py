@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from jetcore.cli.common import EXIT_OK, emit, names_list, progress_for, save_model, write_plot, write_report
+from jetcore.cli.common import EXIT_OK, names_list, progress_for, publish, save_model
 from jetcore.cli.data import add_data_arguments, load_data_and_model
 from jetcore.progress import close
 
@@ -47,9 +47,7 @@ def _cmd_diagnose(a) -> int:
 
         diagnosis_figure(d, path)
 
-    write_plot(a, out, draw)
-    write_report(a, out, d)
-    emit(out, a.json, diagnosis_text)
+    publish(a, out, d, draw, diagnosis_text)
     return EXIT_OK
 
 
@@ -72,9 +70,7 @@ def _cmd_improve(a) -> int:
 
         improvement_figure(imp, path)
 
-    write_plot(a, out, draw)
-    write_report(a, out, imp)
-    emit(out, a.json, improvement_text)
+    publish(a, out, imp, draw, improvement_text)
     return EXIT_OK
 
 

@@ -6,10 +6,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any, Dict
+from typing import Dict
 
-from jetcore.cli.common import (EXIT_FAILURE, EXIT_OK, emit, finite_float, load_model, positive_int, report_target,
-                                write_plot, write_report)
+from jetcore.cli.common import EXIT_FAILURE, EXIT_OK, finite_float, load_model, positive_int, publish, report_target
 
 __all__ = ["add_tolerance", "CONDITION_FLAGS"]
 
@@ -78,9 +77,7 @@ def _cmd_tolerance(a: argparse.Namespace) -> int:
 
         tolerance_figure(out, path)
 
-    write_plot(a, out, draw)
-    write_report(a, out, out)
-    emit(out, a.json, tolerance_text)
+    publish(a, out, out, draw, tolerance_text)
     return EXIT_OK
 
 

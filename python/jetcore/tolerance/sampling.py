@@ -13,7 +13,7 @@ of rows is the same whoever computes it and however the rows are split (docs/tol
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import List, Sequence
+from typing import List
 
 import numpy as np
 
