@@ -24,9 +24,8 @@ from jetcore.fit.staged import best_of, staged_fit
 from jetcore.models import registry
 
 __all__ = ["Refit", "FIT_BUDGET", "FIT_TOL", "MIN_EXPLAINED_SHARE", "DECISIVE_AIC", "WALD_SIGMAS", "size_determined",
-           "fit_for_diagnosis", "fit_base",
-           "refit_candidate", "restart_base", "evaluate", "adjust", "anchors", "start_effects_in_model", "verdict",
-           "fmt"]
+           "fit_for_diagnosis", "fit_base", "refit_candidate", "restart_base", "evaluate", "adjust", "anchors",
+           "start_effects_in_model", "verdict", "fmt"]
 
 #: Budget of least-squares evaluations of each pass of a diagnosis fit: a start that wanders in
 #: the gas chart's rugged landscape is cut off (another start, or the verdict's caution, covers it)

@@ -14,7 +14,6 @@ the problem keeps itself.
 from __future__ import annotations
 
 import copy
-
 import re
 from dataclasses import dataclass
 from typing import Any, Dict, List, Mapping, Optional, Protocol, Sequence

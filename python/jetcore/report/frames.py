@@ -101,32 +101,6 @@ def _improvement_metrics(o: dict) -> pd.DataFrame:
     return metrics({"before": {**o["before"], "unit": unit}, f"with {o['effect']}": {**o["after"], "unit": unit}})
 
 
-TABLES = {
-    "comparison": {
-        "regions": lambda o: regions(o["regions"]),
-        "metrics": lambda o: metrics({"model": o["metrics"]}),
-    },
-    "calibration": {
-        "parameters": lambda o: parameters(o["params"], o["stderr"], o["units"], o["unidentifiable"], o["initial"]),
-        "regions": lambda o: before_after(o["regions_before"], o["regions_after"]),
-        "metrics": lambda o: metrics({"before": o["metrics_before"], "after": o["metrics_after"],
-                                      "validation, before": o["validation_before"], "validation": o["validation"]}),
-    },
-    "diagnosis": {
-        "ranking": lambda o: ranking(o["ranking"]),
-        "regions": lambda o: failing(o["baseline"]["regions"]),
-        "parameters": lambda o: parameters(o["baseline"]["params"], o["baseline"]["stderr"], o["baseline"]["units"],
-                                           o["baseline"]["unidentifiable"]),
-        "metrics": _diagnosis_metrics,
-    },
-    "improvement": {
-        "regions": lambda o: before_after(o["metrics_before"], o["metrics_after"]),
-        "parameters": lambda o: parameters(o["params"], o["stderr"], o["units"], o["unidentifiable"]),
-        "metrics": _improvement_metrics,
-    },
-}
-
-
 def _axis(o: dict) -> tuple:
     key = "injection_time_ms" if "injection_time_ms" in o else "quantity"
     return key, list(o[key])
@@ -169,7 +143,31 @@ def tolerance_sobol(o: dict) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=columns).set_index(["parameter", key]).astype(float)
 
 
-TABLES["tolerance"] = {"outputs": tolerance_outputs, "parameters": tolerance_parameters, "sobol": tolerance_sobol}
+TABLES = {
+    "comparison": {
+        "regions": lambda o: regions(o["regions"]),
+        "metrics": lambda o: metrics({"model": o["metrics"]}),
+    },
+    "calibration": {
+        "parameters": lambda o: parameters(o["params"], o["stderr"], o["units"], o["unidentifiable"], o["initial"]),
+        "regions": lambda o: before_after(o["regions_before"], o["regions_after"]),
+        "metrics": lambda o: metrics({"before": o["metrics_before"], "after": o["metrics_after"],
+                                      "validation, before": o["validation_before"], "validation": o["validation"]}),
+    },
+    "diagnosis": {
+        "ranking": lambda o: ranking(o["ranking"]),
+        "regions": lambda o: failing(o["baseline"]["regions"]),
+        "parameters": lambda o: parameters(o["baseline"]["params"], o["baseline"]["stderr"], o["baseline"]["units"],
+                                           o["baseline"]["unidentifiable"]),
+        "metrics": _diagnosis_metrics,
+    },
+    "improvement": {
+        "regions": lambda o: before_after(o["metrics_before"], o["metrics_after"]),
+        "parameters": lambda o: parameters(o["params"], o["stderr"], o["units"], o["unidentifiable"]),
+        "metrics": _improvement_metrics,
+    },
+    "tolerance": {"outputs": tolerance_outputs, "parameters": tolerance_parameters, "sobol": tolerance_sobol},
+}
 
 
 def frame(kind: str, o: dict, table: Optional[str] = None) -> pd.DataFrame:
