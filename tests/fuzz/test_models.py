@@ -25,7 +25,18 @@ def refused(err: ValueError) -> None:
     event(f"refused: {msg.split(' = ')[0][:40]}")
 
 
+# The long profile's case of a coil behind 589 ohm of source resistance: RK4 at dt 1e-3 ms, beyond
+# the current's stability limit, went to NaN (a RuntimeError); now refused (docs/numerics.md).
+STIFF_COIL = {"g1_minus": 0.0, "g2_minus": 1.0, "l1_minus": 0.0, "l2_minus": 0.0, "theta_minus": 0.06392786120670757,
+              "g1_plus": 0.0, "g2_plus": 0.0, "l1_plus": 0.0, "l2_plus": 0.0, "theta_plus": 1.0, "zeta": 0.0, "g3": 0.0,
+              "g4": 0.0, "g5": 0.0, "xi": 0.0, "i_g": 1.0, "release_i0sq_a2": 0.0, "release_i0sq_per_bar_a2": 0.0,
+              "release_c1_over_c2_a": 0.0, "a_fo_m2": 1.670170079024566e-05, "omega_n_rad_s": 315.0, "x_max_m": 0.001,
+              "stiffness_n_per_m": 403.4287934927351, "resistance_ohm": 1.0, "supply_voltage_v": 6.0,
+              "ambient_pressure_pa": 80000.0, "temperature_k": 250.0, "gas_nu": 1.5, "gas_r_j_per_kg_k": 200.0}
+
+
 @settings(max_examples=examples(60))
+@example(params=STIFF_COIL, effects={"source_resistance_ohm": 589.0}, pulse_ms=2.0, pressure_bar=2.0, integrator="rk4")
 @given(params=plausible_params("gas"), effects=effect_params("gas"), pulse_ms=st.floats(0.2, 8.0),
        pressure_bar=st.floats(2.0, 20.0), integrator=st.sampled_from(["dopri5", "rk4"]))
 def test_gas_runs_keep_their_invariants(params, effects, pulse_ms, pressure_bar, integrator):

@@ -89,6 +89,14 @@ pub trait System<const N: usize> {
     /// The right-hand side in the current mode.
     fn rhs(&self, t: f64, y: &State<N>) -> State<N>;
 
+    /// The largest decay rate of the system's linear parts (1 / its shortest time constant, in
+    /// its own time unit), where the model knows it: a fixed step beyond the method's stability
+    /// limit on that rate is refused before the run (docs/numerics.md, "Fixed steps"). None:
+    /// not known (then only a state the steps blow up tells).
+    fn fastest_rate(&self) -> Option<f64> {
+        None
+    }
+
     /// How many event functions are active in the current mode.
     fn n_events(&self) -> usize {
         0

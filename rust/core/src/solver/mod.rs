@@ -201,6 +201,15 @@ pub fn integrate<const N: usize, S: System<N>, O: Observer<N>>(
     if !y0.iter().all(|v| v.is_finite()) {
         return Err(SolveError::InvalidInput("initial state contains NaN or infinity".into()));
     }
+    if let (Some(dt), Some(rate)) = (method.fixed_step(), sys.fastest_rate()) {
+        // The stability limits of the explicit methods on a real decay y' = -rate y: Euler
+        // |1 - z| <= 1 (z <= 2), RK4 its quartic (z <= 2.785). Beyond them the state grows step
+        // by step, into nonsense long before it overflows.
+        let limit = if matches!(method, Method::Euler { .. }) { 2.0 } else { 2.785 };
+        if dt * rate > limit {
+            return Err(SolveError::UnstableStep { t: t0, h: dt, unit: TimeUnit::Model });
+        }
+    }
     match method {
         Method::Euler { dt } => run(sys, t0, y0, t_end, &mut FixedStep::new(FixedKind::Euler, dt, t0), method, opts, obs),
         Method::Rk4 { dt } => run(sys, t0, y0, t_end, &mut FixedStep::new(FixedKind::Rk4, dt, t0), method, opts, obs),

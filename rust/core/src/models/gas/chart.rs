@@ -280,6 +280,9 @@ impl<'a, const N: usize, S: PulsedInjector<N>> System<N> for UntilPulseEnd<'a, N
     fn rhs(&self, t: f64, y: &State<N>) -> State<N> {
         self.inner.rhs(t, y)
     }
+    fn fastest_rate(&self) -> Option<f64> {
+        self.inner.fastest_rate()
+    }
     #[inline]
     fn n_events(&self) -> usize {
         self.inner.n_events()
@@ -448,6 +451,9 @@ impl<'a, const N: usize, S: PulsedInjector<N>> System<N> for Checkpointed<'a, N,
     #[inline]
     fn rhs(&self, t: f64, y: &State<N>) -> State<N> {
         self.inner.rhs(t, y)
+    }
+    fn fastest_rate(&self) -> Option<f64> {
+        self.inner.fastest_rate()
     }
     #[inline]
     fn n_events(&self) -> usize {

@@ -704,6 +704,24 @@ impl GasInjector {
 }
 
 impl System<6> for GasInjector {
+    /// The fastest linear decays (theta units): the coil current's (eq. 13 with `supply_droop`:
+    /// (1 + R_s / R) / Theta on the faster branch), the eddy-current lag's, the current decay's
+    /// and the rail's drain and regulator (`rail_pressure_drop`, at full opening).
+    fn fastest_rate(&self) -> Option<f64> {
+        let c = &self.c;
+        let mut rate = (1.0 + c.droop) * c.inv_theta[0].max(c.inv_theta[1]);
+        if c.eddy {
+            rate = rate.max(c.inv_tau_eddy);
+        }
+        if c.decay {
+            rate = rate.max(c.inv_tau_off);
+        }
+        if c.rail {
+            rate = rate.max(c.rail_drain * c.area_gain + c.inv_tau_reg);
+        }
+        Some(rate)
+    }
+
     #[inline(always)]
     fn rhs(&self, t: f64, y: &State<6>) -> State<6> {
         let c = &self.c;

@@ -3,6 +3,7 @@
 
 use super::params::{AMBIENT_AREA_GROUP, BAR, PAPER_INDUCTANCE_RATIO};
 use super::*;
+use crate::hybrid::system::System;
 use crate::{Method, SolveError};
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -820,4 +821,27 @@ fn a_high_restitution_cascade_ends_at_rest_with_every_method() {
         .map(|&dt| (run(Method::Euler { dt }, Closing::Numerical) - reference).abs())
         .collect();
     assert!(errors[1] < 0.6 * errors[0] && errors[2] < 0.6 * errors[1], "{errors:?}");
+}
+
+#[test]
+fn a_fixed_step_beyond_the_coils_stability_limit_is_refused_before_the_run() {
+    // 500 ohm of source resistance against the coil's 5.4: L/R shrinks 93.6 times, the current's
+    // rate is 93.6 / Theta+ = 284 per theta unit; at omega_n = 2 pi 109 Hz a theta unit is
+    // 1.46 ms, so RK4 is stable for dt < 2.785 / 284 * 1.46 ms = 0.0143 ms, Euler below 0.0103 ms.
+    let d = DimensionlessParams::paper();
+    let fx = GasEffects { source_resistance_ohm: 500.0, ..GasEffects::none() };
+    let m = GasInjector::new(&d, &fx, P9).unwrap();
+    let rate = m.fastest_rate().unwrap();
+    assert!((rate - (1.0 + 500.0 / d.scales.resistance) / d.plus.theta).abs() < 1e-9 * rate, "{rate}");
+    let limit_ms = 2.785 / rate / m.theta_per_ms();
+    for (method, runs) in [(Method::Rk4 { dt: 1.05 * limit_ms }, false), (Method::Rk4 { dt: 0.95 * limit_ms }, true),
+                           (Method::Euler { dt: 0.95 * limit_ms }, false)] {
+        let r = injected_mass_mg(&m, 2.0, &RunConfig::with_method(method));
+        assert_eq!(r.is_ok(), runs, "{method:?}: {r:?}");
+        if let Err(e) = r {
+            assert!(matches!(e, SolveError::UnstableStep { .. }) && e.to_string().contains("dt = "), "{e}");
+        }
+    }
+    // Without the effect the same steps are far inside the limit.
+    assert!(injected_mass_mg(&paper_model(P9), 2.0, &RunConfig::with_method(Method::Rk4 { dt: 1e-2 })).is_ok());
 }
