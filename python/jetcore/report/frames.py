@@ -102,14 +102,16 @@ def _improvement_metrics(o: dict) -> pd.DataFrame:
 
 
 def _axis(o: dict) -> tuple:
-    key = "injection_time_ms" if "injection_time_ms" in o else "quantity"
+    from jetcore.tolerance.outputs import axis_key
+
+    key = axis_key(o)
     return key, list(o[key])
 
 
 def tolerance_outputs(o: dict) -> pd.DataFrame:
     """One row per output of a tolerance study (a pulse length of the chart, or a jet output):
     unit, nominal, mean, std, min, max, its quantiles q0.01 ... q0.99, n_valid."""
-    from jetcore.tolerance.units import output_unit
+    from jetcore.tolerance.outputs import output_unit
 
     key, axis = _axis(o)
     units = [output_unit(o["quantity"])] * len(axis) if key == "injection_time_ms" else [output_unit(q) for q in axis]

@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any, Dict
 
 from jetcore.fit.text import fmt
+from jetcore.tolerance.outputs import axis_key as axis_key_of
 
 __all__ = ["tolerance_text"]
 
@@ -13,7 +14,7 @@ __all__ = ["tolerance_text"]
 def tolerance_text(o: Dict[str, Any]) -> str:
     """The text view of a study's report: per output nominal, mean, std and quantiles, and the
     Sobol' indices of every parameter."""
-    axis_key = "injection_time_ms" if "injection_time_ms" in o else "quantity"
+    axis_key = axis_key_of(o)
     spreads = ", ".join(f"{n} {p['low']:.4g}..{p['high']:.4g}" for n, p in o["parameters"].items())
     lines = [f"Tolerance study of the {o['model']} ({o['method']}): {o['n_samples']} runs in {o['seconds']:.2f} s on "
              f"{o['scheduler']}, {o['n_chunks']} chunks of {o['chunk']}; seed {o['seed']}",

@@ -13,21 +13,14 @@ from typing import Mapping, Optional
 import numpy as np
 from matplotlib.figure import Figure
 
+from jetcore.tolerance.outputs import axis_key as axis_key_of
+from jetcore.tolerance.outputs import output_label
 from jetcore.viz.canvas import new_figure, save
 
-__all__ = ["tolerance_figure", "AXIS_KEYS"]
+__all__ = ["tolerance_figure", "AXIS_LABELS"]
 
-#: The report keys that may hold the output axis, with their axis label.
-AXIS_KEYS = {"injection_time_ms": "injection time [ms]", "quantity": None}
-
-
-def _unit_label(name: str) -> str:
-    """'injected_mass_mg' -> 'injected mass [mg]', 'peak_jet_speed_m_s' -> 'peak jet speed [m/s]'
-    (the last word is the unit, '_m_s' is m/s)."""
-    if name.endswith("_m_s"):
-        return f"{name[:-4].replace('_', ' ')} [m/s]"
-    words = name.split("_")
-    return f"{' '.join(words[:-1])} [{words[-1]}]" if len(words) > 1 else name
+#: The x label of a numeric output axis (an axis of named quantities has none).
+AXIS_LABELS = {"injection_time_ms": "injection time [ms]", "quantity": None}
 
 
 def _column(values) -> np.ndarray:
@@ -36,13 +29,13 @@ def _column(values) -> np.ndarray:
 
 def tolerance_figure(report: Mapping, path: Optional[str] = None, title: Optional[str] = None) -> Figure:
     """Band and (for a Sobol study) indices of ``report``; written to ``path`` when given."""
-    axis_key = next(k for k in AXIS_KEYS if k in report)
+    axis_key = axis_key_of(report)
     axis = report[axis_key]
     sobol = report.get("sobol")
     fig, axes = new_figure(2 if sobol else 1, height_per_row=3.4, sharex=True)
     q = {k: _column(v) for k, v in report["quantiles"].items()}
     nominal, median = _column(report["nominal"]), q["0.5"]
-    numeric = AXIS_KEYS[axis_key] is not None
+    numeric = AXIS_LABELS[axis_key] is not None
     if numeric:
         x = np.asarray(axis, dtype=float)
         ax = axes[0]
@@ -50,7 +43,7 @@ def tolerance_figure(report: Mapping, path: Optional[str] = None, title: Optiona
         ax.fill_between(x, q["0.05"], q["0.95"], color="C0", alpha=0.35, lw=0, label="5-95 %")
         ax.plot(x, median, "-", color="C0", lw=1.2, label="median")
         ax.plot(x, nominal, ":", color="k", lw=1, label="nominal")
-        ax.set_ylabel(_unit_label(report["quantity"]))
+        ax.set_ylabel(output_label(report["quantity"]))
     else:
         x = np.arange(len(axis))
         ax = axes[0]
@@ -84,10 +77,10 @@ def tolerance_figure(report: Mapping, path: Optional[str] = None, title: Optiona
                      fontsize=9)
     last = axes[-1]
     if numeric:
-        last.set_xlabel(AXIS_KEYS[axis_key])
+        last.set_xlabel(AXIS_LABELS[axis_key])
     else:
         last.set_xticks(x)
-        last.set_xticklabels([_unit_label(a) for a in axis], fontsize=8)
+        last.set_xticklabels([output_label(a) for a in axis], fontsize=8)
     fig.tight_layout()
     save(fig, path)
     return fig
