@@ -93,8 +93,8 @@ def test_the_import_graph_has_no_cycle():
 @pytest.mark.parametrize("statement", ["import jetcore", "import jetcore.models.gas, jetcore.models.jet",
                                        "import jetcore.cli"])
 def test_light_imports_load_no_heavy_library(statement):
-    code = (f"{statement}; import sys; "
-            "print(sorted({m.split('.')[0] for m in sys.modules} & {'pandas', 'scipy', 'matplotlib'}))")
+    heavy = "{'pandas', 'scipy', 'matplotlib', 'tqdm', 'jinja2', 'dask', 'SALib', 'threadpoolctl'}"
+    code = f"{statement}; import sys; print(sorted({{m.split('.')[0] for m in sys.modules}} & {heavy}))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]", f"{statement} loads {out.strip()}"
 

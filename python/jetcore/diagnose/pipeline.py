@@ -23,6 +23,7 @@ from jetcore.diagnose.regions import region_dicts, residual_analysis
 from jetcore.diagnose.screen import ScoreResult, score_test, screen_all
 from jetcore.diagnose.statistics import ALPHA, holm
 from jetcore.fit.compare import check_data
+from jetcore.fit.blas import one_blas_thread
 from jetcore.fit.engine import FitResult
 from jetcore.fit.staged import smooth_part
 from jetcore.fit.parameters import Parameter
@@ -72,6 +73,7 @@ def in_parallel(tasks: Sequence[Callable], progress: Callable[[int, int], None])
 
 
 @with_progress("stages", "diagnose")
+@one_blas_thread
 def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optional[Sequence[str]] = None,
              free: Optional[Sequence[Parameter]] = None, custom: Sequence = (), releases: bool = True,
              alpha: float = ALPHA, progress: Optional[Callable[[str], None]] = None,

@@ -19,6 +19,7 @@ from typing import Callable, Optional, Sequence, Union
 
 import numpy as np
 
+from jetcore.fit.blas import one_blas_thread
 from jetcore.fit.metrics import metrics as compute_metrics
 from jetcore.fit.parameters import FreeParameter, Parameter
 from jetcore.fit.problem import FitProblem as Problem
@@ -221,6 +222,7 @@ def uncertainty(jac: np.ndarray, residuals: np.ndarray, names: Sequence[str], st
     return stderr, corr, sorted(flagged, key=list(names).index), s
 
 
+@one_blas_thread
 def fit(
     problem: Problem,
     free: Sequence[FreeParameter],
