@@ -56,8 +56,8 @@ def estimate_noise(problem) -> Noise:
     std, dof = {}, {}
     for quantity in dict.fromkeys(problem.quantity):
         rows = frame[frame["quantity"] == quantity]
-        keys = rows[conditions].astype(str).agg("|".join, axis=1)
-        groups = rows.groupby(keys.to_numpy())["value"]
+        # Missing conditions (a chart's time_ms) group together: dropna=False.
+        groups = rows.groupby(conditions, dropna=False, sort=False)["value"]
         n, mean_sq, k = 0, 0.0, 0
         for _, values in groups:
             v = values.to_numpy(dtype=float)
