@@ -84,6 +84,25 @@ def test_a_released_fixed_parameter_explains_a_misfit_and_no_effect_is_claimed()
     assert v["adequate_after"] and "no effect is missing" in v["message"]
 
 
+def test_a_fourth_constant_that_an_effect_mimics_is_freed_before_the_effect_is_named():
+    # No effect; four fixed constants off, the bulk modulus among them. With the three releases
+    # that fit best alone (L, R, m_c) freed together, the orifice discharge loss, which B_af
+    # mimics on a single step, stood in for B_af and was named (an older code). Freed with the
+    # other three, B_af is its rival of the same size: no effect may be named.
+    off = {"bulk_modulus_Pa": -0.035, "coil_resistance_ohm": -0.049, "coil_inductance_H": 0.009,
+           "coil_mass_kg": 0.028}
+    case = cases.draw_case(JET.name, 5, [p.name for p in JET.default_free()], 0.05)
+    case["base"].update(off)
+    table = reference_table(case, times_ms=tuple(np.round(np.arange(0.0, 30.0 + 1e-9, 0.1), 10)))
+    d = diagnose(JET.default_model(), table)
+    v = d.verdict
+    assert v["missing_effect"] is None, v["message"]
+    assert all(e["name"] in ("orifice_discharge", e["model"]) for e in v["ambiguous"]), v["message"]
+    freed_four = [r for r in d.ranking if r["kind"] == "release" and "release:bulk_modulus_Pa" in r["candidate"]
+                  and r["candidate"].count("release:") == 4]
+    assert freed_four, [r["candidate"] for r in d.ranking]
+
+
 # ---- honest ambiguity ----
 
 def test_rivals_the_data_cannot_separate_are_ambiguous_with_an_experiment_that_separates_them():

@@ -188,6 +188,24 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
             refits |= {c.name: sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_base, c.params))
                        for c, (r, prob) in zip(swapped, done)}
             sel.adjust([r for r in refits.values() if r.against is None])
+        # A release beyond those freed together that an effect mimics: freed with them too, "no
+        # effect is missing" is a fair rival of that effect on top of the releases (measured: jet,
+        # one 304 V step without an effect, B_af 3.5 % off; with L, R and m_c freed the orifice
+        # discharge loss, which B_af mimics, was named).
+        freed = {n.name for n in nuisance}
+        outside = [r for r in refits.values() if r.candidate.is_release and r.against is None
+                   and len(r.candidate.params) == 1 and r.name not in freed]
+        extra = list({m.name: m for m in (nz.mimic(refits[e.name], outside, base.predicted, scale) for e in effects)
+                      if m is not None}.values())
+        if extra:
+            say(f"refitting the releases with {', '.join(m.name for m in extra)} free too (an effect mimics it)")
+            widened = [nz.combined(None, released + [m.candidate]) for m in extra]
+            done = in_parallel([lambda m=m, c=c: nz.fit_with_releases(base_problem, base_free, [m] + nuisance, c, own,
+                                                                      joint)
+                                for m, c in zip(extra, widened)], lambda k, n: None)
+            refits |= {c.name: sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_base, c.params))
+                       for c, (r, prob) in zip(widened, done)}
+            sel.adjust([r for r in refits.values() if r.against is None])
     verdict = sel.verdict(res, base_chi2, base_aic, list(refits.values()), noise, units, alpha)
     if verdict["ambiguous"]:
         rivals = {e["name"]: refits[e["model"]] for e in verdict["ambiguous"][:2]}
