@@ -33,6 +33,7 @@ two >= 90 %; claims on data without an effect <= 5 %.
     python benchmarks/diagnosis_robustness.py --model jet --seeds 5
     python benchmarks/diagnosis_robustness.py --cache /tmp/robust      # keep the tables and the results
     python benchmarks/diagnosis_robustness.py --cache /tmp/robust --rescore   # re-read the results only
+    python benchmarks/diagnosis_robustness.py --model jet --layout short      # one 304 V step (one 9 bar chart)
 
 With ``--cache DIR`` each table is written once (DIR/tables) and each diagnosis's evidence is
 kept (DIR/results.jsonl), so that the confusion matrix can be recomputed (``--rescore``) without
@@ -66,6 +67,11 @@ from jetcore.models import registry  # noqa: E402
 # measures to ~1 % (the jet's piston area and fluid length) stays nominal.
 GAS_FIXED = ("g5", "release_i0sq_a2", "release_i0sq_per_bar_a2", "theta_plus")
 JET_FIXED = ("coil_inductance_H", "bulk_modulus_Pa", "coil_resistance_ohm", "coil_mass_kg")
+#: Measurement layouts: the bench's (reference.cases: gas charts at 8, 9, 10 bar; jet steps at 200,
+#: 304, 400 V) and a short one (one 9 bar chart; one 304 V step), where fewer conditions separate
+#: fewer rivals.
+LAYOUTS = {"bench": {"gas_injector": {}, "jet_injector": {}},
+           "short": {"gas_injector": {"pressures_bar": (9.0,)}, "jet_injector": {"steps": ((304.0, 25.0),)}}}
 #: The time goals of a diagnosis in the bench layouts, 2 cores.
 TIME_GOAL_S = {"gas_injector": 15.0, "jet_injector": 10.0}
 CATEGORIES = ("named right", "named wrong", "ambiguous with truth", "ambiguous with truth (3+)",
@@ -80,12 +86,13 @@ def truth_case(model: str, effect, seed: int, spread: float, size_range) -> dict
     return ref_cases.draw_case(model, seed, names, spread, effect, params, size_range)
 
 
-def table_for(case: dict, cache: Path | None, workers: int) -> Measurements:
-    key = f"{case['model']}_{case['effect']}_{case['seed']}.csv"
+def table_for(case: dict, cache: Path | None, workers: int, layout: str = "bench") -> Measurements:
+    suffix = "" if layout == "bench" else f"_{layout}"
+    key = f"{case['model']}_{case['effect']}_{case['seed']}{suffix}.csv"
     path = None if cache is None else cache / "tables" / key
     if path is not None and path.exists():
         return Measurements.from_frame(pd.read_csv(path), source=str(path))
-    frame = ref_cases.case_table(case, workers=workers)
+    frame = ref_cases.case_table(case, workers=workers, **LAYOUTS[layout][case["model"]])
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
         frame.to_csv(path, index=False)
@@ -163,6 +170,8 @@ def main() -> int:
     ap.add_argument("--spread", type=float, default=0.05, help="relative spread of the base parameters (default 0.05)")
     ap.add_argument("--min-size", type=float, default=0.25, help="smallest effect size / typical (default 1/4)")
     ap.add_argument("--max-size", type=float, default=2.0, help="largest effect size / typical (default 2)")
+    ap.add_argument("--layout", choices=sorted(LAYOUTS), default="bench",
+                    help="bench: charts at 8-10 bar / steps at 200-400 V (default); short: one 9 bar chart / one 304 V step")
     ap.add_argument("--truths", help="comma-separated effects to hide ('none' for no effect; default: all + none)")
     ap.add_argument("--workers", type=int, default=2, help="processes for the reference gas charts (default 2)")
     ap.add_argument("--cache", type=Path, help="keep tables and results here")
@@ -173,9 +182,9 @@ def main() -> int:
     if results_path is not None and results_path.exists():
         for line in results_path.read_text().splitlines():
             r = json.loads(line)
-            done[(r["model"], str(r["effect"]), r["seed"])] = r
+            done[(r["model"], str(r["effect"]), r["seed"], r.get("layout", "bench"))] = r
     if a.rescore:
-        rows = list(done.values())
+        rows = [r for k, r in done.items() if k[3] == a.layout]
         for r in rows:
             r["category"] = classify(r["effect"], r["verdict"])
         report(rows)
@@ -190,15 +199,15 @@ def main() -> int:
             truths = [t for t in truths if (t or "none") in wanted]
         for effect in truths:
             for seed in range(a.first_seed, a.first_seed + a.seeds):
-                key = (model, str(effect), seed)
+                key = (model, str(effect), seed, a.layout)
                 if key in done:
                     rows.append(done[key])
                     continue
                 case = truth_case(model, effect, seed, a.spread, (a.min_size, a.max_size))
-                data = table_for(case, a.cache, a.workers)
+                data = table_for(case, a.cache, a.workers, a.layout)
                 t0 = time.perf_counter()
                 d = diagnose(kind.default_model(), data)
-                row = {**case, "seconds": time.perf_counter() - t0, **evidence(d)}
+                row = {**case, "layout": a.layout, "seconds": time.perf_counter() - t0, **evidence(d)}
                 row["category"] = classify(effect, d.verdict)
                 rows.append(row)
                 print(f"{model} {effect} seed {seed}: {row['category']}: {d.verdict['message'][:150]} "

@@ -84,11 +84,11 @@ def test_a_released_fixed_parameter_explains_a_misfit_and_no_effect_is_claimed()
     assert v["adequate_after"] and "no effect is missing" in v["message"]
 
 
-def test_a_fourth_constant_that_an_effect_mimics_is_freed_before_the_effect_is_named():
+def test_a_constant_beyond_the_freed_releases_is_freed_too_before_an_effect_is_named():
     # No effect; four fixed constants off, the bulk modulus among them. With the three releases
-    # that fit best alone (L, R, m_c) freed together, the orifice discharge loss, which B_af
-    # mimics on a single step, stood in for B_af and was named (an older code). Freed with the
-    # other three, B_af is its rival of the same size: no effect may be named.
+    # that fit best alone (L, R, m_c) freed together, the orifice discharge loss stood in for
+    # B_af on a single step and was named (an older code). Freed with the other three, B_af is
+    # its rival of the same size: no effect may be named.
     off = {"bulk_modulus_Pa": -0.035, "coil_resistance_ohm": -0.049, "coil_inductance_H": 0.009,
            "coil_mass_kg": 0.028}
     case = cases.draw_case(JET.name, 5, [p.name for p in JET.default_free()], 0.05)

@@ -188,17 +188,15 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
             refits |= {c.name: sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_base, c.params))
                        for c, (r, prob) in zip(swapped, done)}
             sel.adjust([r for r in refits.values() if r.against is None])
-        # A release beyond those freed together that an effect mimics: freed with them too, "no
-        # effect is missing" is a fair rival of that effect on top of the releases (measured: jet,
-        # one 304 V step without an effect, B_af 3.5 % off; with L, R and m_c freed the orifice
-        # discharge loss, which B_af mimics, was named).
+        # "An effect on top of the releases" has one parameter more than "the releases": each
+        # release beyond those freed together is freed with them too, a rival of that size for
+        # "no effect is missing" (measured: jet, one 304 V step without any effect, B_af 3.5 %
+        # off; with L, R and m_c freed the orifice discharge loss stood in for B_af and was named).
         freed = {n.name for n in nuisance}
-        outside = [r for r in refits.values() if r.candidate.is_release and r.against is None
-                   and len(r.candidate.params) == 1 and r.name not in freed]
-        extra = list({m.name: m for m in (nz.mimic(refits[e.name], outside, base.predicted, scale) for e in effects)
-                      if m is not None}.values())
+        extra = [r for r in refits.values() if r.candidate.is_release and r.against is None
+                 and len(r.candidate.params) == 1 and r.name not in freed]
         if extra:
-            say(f"refitting the releases with {', '.join(m.name for m in extra)} free too (an effect mimics it)")
+            say(f"refitting the releases with each of {', '.join(m.name for m in extra)} free too")
             widened = [nz.combined(None, released + [m.candidate]) for m in extra]
             done = in_parallel([lambda m=m, c=c: nz.fit_with_releases(base_problem, base_free, [m] + nuisance, c, own,
                                                                       joint)
