@@ -166,9 +166,16 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
         effects = [c for c in order if not c.is_release]
         combined = [nz.combined(e, released) for e in effects]
         joint = together if len(released) > 1 else None
-        done = in_parallel([lambda e=e, c=c: nz.fit_with_releases(base_problem, base_free, [refits[e.name]] + nuisance,
-                                                                  c, own, joint)
-                            for e, c in zip(effects, combined)], lambda k, n: say(f"refitted {k}/{n}"))
+
+        def with_releases(jobs, joint=None, progress=lambda k, n: None) -> list:
+            """Fit each (combined candidate, the refits it nests) with the base set free, in
+            parallel (nuisance.fit_with_releases); [(fit, start problem)] in their order."""
+            return in_parallel([lambda c=c, parts=parts: nz.fit_with_releases(base_problem, base_free, parts, c, own,
+                                                                              joint)
+                                for c, parts in jobs], progress)
+
+        done = with_releases([(c, [refits[e.name]] + nuisance) for e, c in zip(effects, combined)], joint,
+                             lambda k, n: say(f"refitted {k}/{n}"))
         combos = [sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_releases, e.params))
                   for e, c, (r, prob) in zip(effects, combined, done)]
         sel.adjust(combos)
@@ -182,9 +189,7 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
             say(f"refitting {', '.join(e.name for e, _ in swaps)} with the releases that do not mimic it")
             others = [[n for n in nuisance if n is not m] for _, m in swaps]
             swapped = [nz.combined(e, [n.candidate for n in rest]) for (e, _), rest in zip(swaps, others)]
-            done = in_parallel([lambda e=e, c=c, rest=rest: nz.fit_with_releases(base_problem, base_free,
-                                                                                 [refits[e.name]] + rest, c, own)
-                                for (e, _), c, rest in zip(swaps, swapped, others)], lambda k, n: None)
+            done = with_releases([(c, [refits[e.name]] + rest) for (e, _), c, rest in zip(swaps, swapped, others)])
             refits |= {c.name: sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_base, c.params))
                        for c, (r, prob) in zip(swapped, done)}
             sel.adjust([r for r in refits.values() if r.against is None])
@@ -198,9 +203,7 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
         if extra:
             say(f"refitting the releases with each of {', '.join(m.name for m in extra)} free too")
             widened = [nz.combined(None, released + [m.candidate]) for m in extra]
-            done = in_parallel([lambda m=m, c=c: nz.fit_with_releases(base_problem, base_free, [m] + nuisance, c, own,
-                                                                      joint)
-                                for m, c in zip(extra, widened)], lambda k, n: None)
+            done = with_releases([(c, [m] + nuisance) for m, c in zip(extra, widened)], joint)
             refits |= {c.name: sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_base, c.params))
                        for c, (r, prob) in zip(widened, done)}
             sel.adjust([r for r in refits.values() if r.against is None])
