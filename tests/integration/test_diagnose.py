@@ -91,8 +91,7 @@ def test_a_constant_beyond_the_freed_releases_is_freed_too_before_an_effect_is_n
     # its rival of the same size: no effect may be named.
     off = {"bulk_modulus_Pa": -0.035, "coil_resistance_ohm": -0.049, "coil_inductance_H": 0.009,
            "coil_mass_kg": 0.028}
-    case = cases.draw_case(JET.name, 5, [p.name for p in JET.default_free()], 0.05)
-    case["base"].update(off)
+    case = reference_case(JET, 5, 0.05, exact=off)
     table = reference_table(case, times_ms=tuple(np.round(np.arange(0.0, 30.0 + 1e-9, 0.1), 10)))
     d = diagnose(JET.default_model(), table)
     v = d.verdict
