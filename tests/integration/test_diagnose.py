@@ -220,8 +220,17 @@ def test_a_user_defined_effect_takes_part_in_diagnosis_like_a_built_in_one():
     built_in = diagnose(JetInjector.default(), data, candidates=["orifice_discharge"] + others)
     assert mine.verdict["missing_effect"] == "my_discharge", mine.verdict["message"]
     assert built_in.verdict["missing_effect"] == "orifice_discharge", built_in.verdict["message"]
-    c = mine.ranking[0]["refit"]["params"]["c"]
-    assert c == pytest.approx(built_in.ranking[0]["refit"]["params"]["discharge_loss"], rel=1e-3)
+    # The same model: the two predict alike to rounding ...
+    model = JetInjector.default()
+    as_user = JET.problem(model, data, custom=[user]).predict(["c"], np.array([[0.036]]))
+    as_built_in = JET.problem(model, data).predict(["discharge_loss"], np.array([[0.036]]))
+    np.testing.assert_allclose(as_user, as_built_in, rtol=1e-9, atol=1e-12)
+    # ... but the fits follow rounding differences into nearby ends of a flat valley (measured on
+    # one machine: c 0.0360 against 0.0357, AIC 1.4 apart): the same within the fit's uncertainty.
+    mine_fit, built_fit = mine.ranking[0]["refit"], built_in.ranking[0]["refit"]
+    c, loss = mine_fit["params"]["c"], built_fit["params"]["discharge_loss"]
+    assert abs(c - loss) < 2 * built_fit["stderr"]["discharge_loss"], (c, loss, built_fit["stderr"])
+    assert mine_fit["delta_aic"] == pytest.approx(built_fit["delta_aic"], abs=3.0)
 
 
 # ---- the statistics and the bundled data ----

@@ -138,12 +138,14 @@ def test_gas_lagged_force_lifts_the_needle_after_the_pulse():
 
 
 def test_gas_effects_at_null_are_the_base_model():
-    # Values of the base reference before the effects were added (rtol 1e-8, DOP853).
+    # Values of the base reference before the effects were added (rtol 1e-8, DOP853), to 1e-9:
+    # another machine's rounding moves them by ~2e-12 (adaptive steps follow it), an effect
+    # that is not off at its null value by far more.
     golden = {1.2: 0.012593736898423913, 2.0: 3.0160157210209104, 4.5: 14.55955080444674}
     nulls = replace(gas.PAPER, **{name: 0.0 for name in gas.EFFECT_PARAMS})
     for t, m in golden.items():
         r = gas.simulate(t, 9.0, params=nulls)
-        assert r.injected_mass_mg == pytest.approx(m, rel=1e-12, abs=0)
+        assert r.injected_mass_mg == pytest.approx(m, rel=1e-9, abs=0)
         assert r.lagged_force is None and np.all(r.rail_pressure_bar == 9.0)
     assert nulls == gas.PAPER and nulls.effects == {}
 
@@ -287,14 +289,15 @@ def test_jet_all_effects_at_once_match_jetcore():
 
 
 def test_jet_effects_at_null_are_the_base_model(jet_base):
-    # Values of the base reference before the effects were added (rtol 1e-8, DOP853).
+    # Values of the base reference before the effects were added (rtol 1e-8, DOP853), to 1e-9 (as
+    # for the gas: another machine's rounding moves them by ~1e-12).
     golden = {"steady_jet_speed_m_s": 180.0317066911335, "peak_jet_speed_m_s": 206.36764130400212,
               "peak_current_A": 36.21411976769325, "delivered_volume_uL": 133.88932535963755,
               "piston_stroke_mm": 13.424723721061305, "coil_stroke_mm": 16.558020709738972}
     nulls = replace(jet.DEFAULT, **{name: 0.0 for name in jet.EFFECT_PARAMS})
     r = jet.simulate(304.0, 25.0, 35.0, params=nulls)
     for key, value in golden.items():
-        assert r.summary[key] == pytest.approx(value, rel=1e-12, abs=0), key
+        assert r.summary[key] == pytest.approx(value, rel=1e-9, abs=0), key
     assert nulls == jet.DEFAULT and nulls.effects == {}
     np.testing.assert_array_equal(r.motor_force_N, 8.98 * r.current_A)
 

@@ -88,3 +88,39 @@ def test_released_parameters_that_leave_a_misfit_are_not_the_whole_answer():
     assert part["message"].startswith("misfit not explained by the catalogue: fixed parameters differ")
     assert part["missing_effect"] is None and part["adequate_after"] is False
     assert [c["name"] for c in part["parameter_changes"]] == ["g5"]
+
+
+def test_an_effect_that_does_not_beat_the_base_fit_decisively_is_not_named():
+    # Significant by its likelihood ratio, but "nothing differs" is a rival hypothesis too.
+    base_aic = BASE_CHI2 + 2 * BASE_K
+    weak = refit(effect_candidate(effect("a")), 0.05, 0.005, base_aic - sel.DECISIVE_AIC + 1 - 2 * (BASE_K + 1))
+    v = verdict([weak])
+    assert v["missing_effect"] is None and v["ambiguous"] == [] and v["parameter_changes"] == []
+    assert "decisively" in v["message"] and "the best, a, lowers AIC by 9.0" in v["message"]
+    strong = refit(effect_candidate(effect("a")), 0.05, 0.005, base_aic - sel.DECISIVE_AIC - 1 - 2 * (BASE_K + 1))
+    assert verdict([strong])["missing_effect"] == "a"
+
+
+def test_a_hypothesis_that_is_not_significant_on_its_own_is_no_rival():
+    # However close its AIC: it is the model it extends fitting the noise.
+    a, b = effect_candidate(effect("a")), effect_candidate(effect("b"))
+    rival = refit(b, 0.05, 0.005, 300.0 + sel.DECISIVE_AIC - 1)
+    rival.lr_p_value_adjusted = 0.5
+    v = verdict([refit(a, 0.05, 0.005, 300.0), rival])
+    assert v["missing_effect"] == "a" and v["ambiguous"] == []
+
+
+def test_an_effect_on_top_of_the_named_releases_that_adds_nothing_significant_is_no_rival():
+    from jetcore.diagnose import nuisance as nz
+    from jetcore.models import registry
+
+    release = release_candidate(registry.kind("gas_injector").parameter("g5"), -0.375)
+    best = refit(release, -0.3, 0.01, 300.0)
+    both = nz.combined(effect_candidate(effect("a")), [release])
+    k = BASE_K + 2
+    on_top = sel.Refit(candidate=both, fit=fake_fit({"a_size": 0.05, "g5": -0.3}, {"a_size": 0.02, "g5": 0.01}, 297.0),
+                       problem=None, chi2=297.0, n_params=k, aic=297.0 + 2 * k, lr_statistic=3.0, lr_p_value=0.08,
+                       explained_share=0.01, residuals={"adequate": True}, against=release.name)
+    on_top.lr_p_value_adjusted = 0.2
+    v = verdict([best, on_top])
+    assert v["message"].startswith("no effect is missing") and v["ambiguous"] == []

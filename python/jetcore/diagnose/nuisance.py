@@ -72,9 +72,9 @@ def fit_with_releases(problem, base_free, parts: Sequence[Refit], candidate: Can
     """Fit ``candidate`` (a :func:`combined` one) with the base set free, from two starts; the
     lower cost counts. Returns (fit, start problem).
 
-    - Near the fits made so far: at ``joint`` (the releases' fit together, when there are
-      several), else at the best of ``parts`` (the single refits), the other parameters at their
-      null values: the candidate nests that fit, so it can only improve on it. (A start at the
+    - Near the fits made so far: at the best of ``parts`` (the single refits) and ``joint``
+      (the releases' fit together, when there are several), the other parameters at their null
+      values: the candidate nests that fit, so it can only improve on it. (A start at the
       joint fit with the effect at its single refit's size, which absorbed the releases' part
       too, measured worse than the releases alone: jet orifice_discharge seed 1.)
     - At the model's ``own`` values of the base set, the releases at their null values (the
@@ -87,7 +87,11 @@ def fit_with_releases(problem, base_free, parts: Sequence[Refit], candidate: Can
     nulls = {p.name: p.null for p in candidate.params}
     effect = {n: v for n, v in parts[0].fit.params.items() if n in parts[0].candidate.param_names} \
         if not parts[0].candidate.is_release else {}
-    near = joint if joint is not None else min(parts, key=lambda r: r.fit.cost)
+    # The best of the fits it nests, the releases' joint fit among them: an effect's single refit
+    # can beat the releases together by far (measured: gas current_decay seed 2, cost 286 against
+    # 644; started at the joint fit only, the effect with the releases ended at 592, above the
+    # effect alone, and a rival was named).
+    near = min(list(parts) + ([joint] if joint is not None else []), key=lambda r: r.fit.cost)
     # The parameters that fit did not free keep the values they had in its model, not their
     # nominal null: a "+"-branch constant (the gas's g1+) follows the fitted "-" groups there
     # (eqs. 18-21), and set to its nominal value the start would not be that fit's point (measured:

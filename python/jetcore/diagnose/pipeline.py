@@ -72,6 +72,42 @@ def in_parallel(tasks: Sequence[Callable], progress: Callable[[int, int], None])
     return out
 
 
+def cross_round(refits: dict, base_problem, base_free, on_base: tuple, res: dict, sigma2: float, alpha: float,
+                say: Callable[[str], None]) -> None:
+    """The hypotheses that decide the verdict, each refitted from the best one's point, and the
+    best from the point of a rival that overtakes it (docs/diagnosis.md, step 8;
+    sel.cross_refit). ``refits`` is updated where a refit improves; the p-values are adjusted
+    again within each group of refits tested against the same model."""
+    def against_of(r: sel.Refit) -> tuple:
+        if r.against is None:
+            return (*on_base, r.candidate.params)
+        a = refits[r.against]
+        return a.name, a.chi2, a.n_params, tuple(p for p in r.candidate.params if p.name not in a.candidate.param_names)
+
+    def cross(pairs) -> None:
+        done = in_parallel([lambda r=r, b=b: sel.cross_refit(base_problem, base_free, r, b) for r, b in pairs],
+                           lambda k, n: None)
+        for (r, _), (f, prob) in zip(pairs, done):
+            if f.cost < r.fit.cost:
+                refits[r.name] = sel.evaluate(base_problem, r.candidate, f, prob, res, sigma2, alpha, against_of(r))
+
+    def ranked() -> list:
+        return sorted(sel.best_per_hypothesis(list(refits.values())).values(), key=lambda r: r.aic)
+
+    lead = ranked()
+    if len(lead) < 2:
+        return
+    rivals = lead[1:1 + sel.CROSS_RIVALS]
+    say(f"refitting {', '.join(r.name for r in rivals)} from the point of {lead[0].name}")
+    cross([(r, lead[0]) for r in rivals])
+    now = ranked()[0]
+    if now.candidate.hypothesis != lead[0].candidate.hypothesis:
+        say(f"refitting {lead[0].name} from the point of {now.name}")
+        cross([(refits[lead[0].name], now)])
+    for group in {r.against for r in refits.values()}:
+        sel.adjust([r for r in refits.values() if r.against == group])
+
+
 @with_progress("stages", "diagnose")
 @one_blas_thread
 def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optional[Sequence[str]] = None,
@@ -207,6 +243,7 @@ def diagnose(model, data, *, with_effects: Sequence[str] = (), candidates: Optio
             refits |= {c.name: sel.evaluate(base_problem, c, r, prob, res, sigma2, alpha, (*on_base, c.params))
                        for c, (r, prob) in zip(widened, done)}
             sel.adjust([r for r in refits.values() if r.against is None])
+    cross_round(refits, base_problem, base_free, on_base, res, sigma2, alpha, say)
     verdict = sel.verdict(res, base_chi2, base_aic, list(refits.values()), noise, units, alpha)
     if verdict["ambiguous"]:
         rivals = {e["name"]: refits[e["model"]] for e in verdict["ambiguous"][:2]}

@@ -24,8 +24,8 @@ from jetcore.fit.staged import best_of, staged_fit
 from jetcore.models import registry
 
 __all__ = ["Refit", "FIT_BUDGET", "FIT_TOL", "MIN_EXPLAINED_SHARE", "DECISIVE_AIC", "WALD_SIGMAS", "size_determined",
-           "fit_for_diagnosis", "fit_base", "refit_candidate", "restart_base", "evaluate", "adjust", "anchors",
-           "start_effects_in_model", "verdict", "fmt"]
+           "fit_for_diagnosis", "fit_base", "refit_candidate", "restart_base", "cross_refit", "CROSS_RIVALS",
+           "evaluate", "adjust", "anchors", "start_effects_in_model", "verdict", "fmt"]
 
 #: Budget of least-squares evaluations of each pass of a diagnosis fit: a start that wanders in
 #: the gas chart's rugged landscape is cut off (another start, or the verdict's caution, covers it)
@@ -46,6 +46,9 @@ DECISIVE_AIC = 10.0
 #: (a Wald check beside the likelihood ratio): a size the fit leaves undetermined is no finding,
 #: however the chi^2 fell (an older code named "asymmetric_restitution 0.004 +- 0.007").
 WALD_SIGMAS = 2.0
+#: How many of the next-best hypotheses are refitted from the best one's point
+#: (:func:`cross_refit`): the rivals that decide whether the best is named.
+CROSS_RIVALS = 2
 
 
 def fmt(v) -> str:
@@ -187,6 +190,21 @@ def refit_candidate(problem, base_free, candidate: Candidate, sc: Screen, smooth
     return best
 
 
+def cross_refit(problem, base_free, rival: Refit, best: Refit):
+    """``rival``'s model refitted from ``best``'s point: the base parameters and the releases both
+    free at ``best``'s fitted values, ``rival``'s own other parameters at its fitted values.
+    Rivals that mimic each other (the gas's lift saturation and rail pressure drop) bend the base
+    parameters alike, and one fit can end in a basin the other's fit shows to be the wrong one
+    (measured: gas lift_saturated_flow seed 2, the lift saturation with g1+ at chi^2 522 from its
+    own starts, 322 from the rail pressure drop's point, which was named at 355). Returns (fit,
+    start problem)."""
+    names = {p.name for p in base_free} | set(rival.candidate.param_names)
+    start = {n: v for n, v in rival.fit.params.items() if n in rival.candidate.param_names}
+    start |= {n: v for n, v in best.fit.params.items() if n in names}
+    prob = problem.with_values(start)
+    return fit_for_diagnosis(prob, list(base_free) + rival.candidate.free(), fine_only=True), prob
+
+
 def restart_base(problem, base: FitResult, base_free, fits: Sequence[FitResult]) -> FitResult:
     """The base model refitted from the base values of each of ``fits`` that beat it; the lowest
     cost counts. A candidate fit may win by escaping a local minimum of the base fit (the gas
@@ -295,22 +313,28 @@ def verdict(base_res: dict, base_chi2: float, base_aic: float, refits: Sequence[
     out = {"missing_effect": None, "adequate_after": None, "parameter_changes": [], "ambiguous": [],
            "discriminating_experiment": None, "noise": noise.to_dict(), "decisive_aic": DECISIVE_AIC}
     # A refit counts when what it adds is significant over the model it extends (an effect on
-    # top of released parameters over those releases alone), it beats the base fit's AIC and
-    # its effect's size is determined.
-    counted = [r for r in refits if r.lr_p_value_adjusted < alpha and r.aic < base_aic and size_determined(r)]
+    # top of released parameters over those releases alone), its effect's size is determined,
+    # and it beats the base fit decisively: "nothing differs" is a rival hypothesis too
+    # (measured: gas, rail_pressure_drop seed 1, base adequate at chi2/dof 0.91; a lift saturation
+    # 9.7 below it in AIC, an asymmetric restitution 7 behind that, was named).
+    counted = [r for r in refits if r.lr_p_value_adjusted < alpha and r.aic <= base_aic - DECISIVE_AIC
+               and size_determined(r)]
     best = min(counted, key=lambda r: r.aic) if counted else None
     explains = best is not None and (best.explained_share is None or best.explained_share >= MIN_EXPLAINED_SHARE)
     if best is None:
+        closest = min(refits, key=lambda r: r.aic, default=None)
+        weak = "" if closest is None or closest.aic >= base_aic else \
+            f" (the best, {closest.name}, lowers AIC by {base_aic - closest.aic:.1f}; decisive: {DECISIVE_AIC:g})"
         if not known:
-            out["message"] = ("no candidate improves the fit significantly; the noise is unknown, so whether the "
-                              "model is adequate cannot be judged (give a std column or replicates)")
+            out["message"] = ("no candidate improves the fit decisively; the noise is unknown, so whether the "
+                              f"model is adequate cannot be judged (give a std column or replicates){weak}")
         elif base_res["adequate"]:
             out["adequate_after"] = True
             out["message"] = ("the model is adequate: its misfit is consistent with the noise and no candidate "
-                              "improves it significantly")
+                              f"improves it decisively{weak}")
         else:
             out["adequate_after"] = False
-            out["message"] = "misfit not explained by the catalogue: no candidate improves the fit significantly"
+            out["message"] = f"misfit not explained by the catalogue: no candidate improves the fit decisively{weak}"
         return out
     if not explains:
         out["adequate_after"] = False
@@ -318,6 +342,9 @@ def verdict(base_res: dict, base_chi2: float, base_aic: float, refits: Sequence[
         out["message"] = (f"misfit not explained by the catalogue: the best candidate ({best.name}) improves the fit "
                           f"significantly but explains only {100 * (best.explained_share or 0):.0f}% of {of}")
         return out
+    # The rivals are the hypotheses that count on their own: one that is not significant over the
+    # model it extends is that model fitting the noise (measured: jet, with such rivals the
+    # orifice discharge loss came out ambiguous with an insignificant eddy-current lag, 2 of 5).
     rivals = sorted([r for h, r in best_per_hypothesis(counted).items()
                      if h != best.candidate.hypothesis and r.aic - best.aic < DECISIVE_AIC], key=lambda r: r.aic)
     after = fmt(best.chi2_per_dof) if known else "n/a"
