@@ -57,8 +57,9 @@ pub struct ContactConfig {
     pub e_upper: f64,
     /// Friction acts: the velocity-zero and slip events are active.
     pub friction: bool,
-    /// A rebound slower than this ends the cascade: the body rests (docs/models/gas.md: ~1e-6
-    /// in X' units; below it round-off near the stop feeds energy into the cascade).
+    /// A rebound slower than this ends the cascade: the body rests, the rest of the cascade summed
+    /// (round-off near the stop feeds energy into a cascade below ~1e-6 in X' units; the gas
+    /// injector rests at 1e-3, docs/models/gas.md).
     pub rest_speed: f64,
     /// A rebound whose predicted flight 2 v+ / |a| is shorter than `rest_steps` fixed steps also
     /// rests, and with explicit Euler a cascade whose loss per flight is less than

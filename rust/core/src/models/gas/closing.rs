@@ -534,7 +534,8 @@ mod tests {
     /// to the seat (speed v1 = (1 - X_p) sin T0 at cos T0 = -X_p / (1 - X_p)), and every rebound at
     /// speed v flies X = X_p (1 - cos t) + v sin t for T = 2 atan(v / |X_p|) and comes back at the
     /// same speed (energy is conserved), with integral X_p (T - sin T) + v (1 - cos T). The
-    /// cascade rebounds at e v_n while that is above `REST_SPEED`, then rests.
+    /// cascade rebounds at e v_n while that is above `REST_SPEED`, then rests with its remaining
+    /// flights summed in closed form.
     #[test]
     fn a_bounce_cascade_accumulates_exactly() {
         use super::super::chart::{simulate, Closing, RunConfig};
@@ -564,6 +565,10 @@ mod tests {
             total += xp * (tt - tt.sin()) + v * (1.0 - tt.cos());
             impacts += 1;
         }
+        // The rebound below REST_SPEED rests, the rest of its cascade summed under the force at the
+        // seat (`Cascade`, a = -X_p up and down, r = e): excursion w^3 c / (3 a) / (1 - r^3), c = 2 / a.
+        let (w, a) = (e * v, -xp);
+        total += 2.0 * w.powi(3) / (3.0 * a * a * (1.0 - e.powi(3)));
         let expected = q_open_mg + d.mass_scale(p) * 1e6 * total;
         let closing: Vec<&str> = inj.events[k0 + 1..].iter().map(|e| e.label).collect();
         assert_eq!(closing.iter().filter(|l| **l == "impact_seat").count(), impacts);

@@ -30,9 +30,14 @@ use crate::error::SolveError;
 use crate::hybrid::system::{Direction, EventCtx, EventOutcome, State, System};
 use std::sync::Arc;
 
-/// A rebound slower than this (X' units) ends a cascade of impacts (docs/models/gas.md: ~1e-6;
-/// below it round-off near the stop feeds energy into the cascade).
-pub const REST_SPEED: f64 = 1e-6;
+/// A rebound slower than this (X' units) ends a cascade of impacts, the rest of it summed in closed
+/// form (docs/models/gas.md, "Impacts"; docs/numerics.md, "The end of a bounce cascade"): its
+/// flights rise below 1e-6 of the stroke, and the sum leaves out what changes over them (spring,
+/// damping: ~1e-2 of a tail that is ~1e-9 of the mass scale). Round-off would need only 1e-6;
+/// 1e-3 halves the closing phase's events (34 -> 19 seat impacts a pulse at the paper set; the
+/// 101-point chart 1.45 -> 0.88 ms serial, within 4.4e-10 mg of the 1e-6 chart over nine
+/// parameter sets, three pressures, DOPRI5 and Euler).
+pub const REST_SPEED: f64 = 1e-3;
 /// Fixed-step rest rule: a rebound whose predicted flight is shorter than this many steps rests
 /// (docs/numerics.md: "rebound slower than ~10 h |a|" is 20 steps of flight 2 v / |a|).
 pub const REST_STEPS: f64 = 20.0;
