@@ -1,7 +1,9 @@
 """The diagnosis, as one pipeline that reads in one direction (docs/diagnosis.md): the noise, the
 base fit, where it fails, a screen of every candidate (effects and released fixed parameters),
-a refit of every candidate, the base restarted from the best candidate's point, the tests, the
-verdict, and for an ambiguous verdict the measurement that would tell the rivals apart."""
+a refit of every candidate, the base restarted from the best candidate's point, the effects
+refitted on top of the significant releases, the leading rivals refitted from the best one's
+point, the tests, the verdict, and for an ambiguous verdict the measurement that would tell the
+rivals apart."""
 
 from __future__ import annotations
 
